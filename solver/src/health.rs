@@ -1,0 +1,106 @@
+//! Blow-up checks (DEVELOPERS.md "Standards"): NaN, runaway speeds and particles leaving the domain
+//! stop the run with an error that names the likely cause, never a panic.
+
+use crate::error::SolverError;
+use crate::model::timestep;
+use crate::scene::{Scene, WallShape};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// The box particles must stay in: the user's, or the initial bounding box of particles and
+/// finite walls grown by its own size on every side (a particle that far out has escaped).
+pub fn domain(scene: &Scene) -> (DVec3, DVec3) {
+    if let Some(d) = scene.options.domain {
+        return d;
+    }
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    let p = &scene.particles;
+    for i in 0..p.len() {
+        lo = lo.min(p.position[i] - DVec3::splat(p.radius[i]));
+        hi = hi.max(p.position[i] + DVec3::splat(p.radius[i]));
+    }
+    for w in &scene.walls {
+        let pts = match w.shape {
+            WallShape::Plate { point, .. } => vec![point],
+            WallShape::Cylinder { base, axis, radius, height } => {
+                vec![base - DVec3::splat(radius), base + axis * height + DVec3::splat(radius)]
+            }
+        };
+        for q in pts {
+            lo = lo.min(q);
+            hi = hi.max(q);
+        }
+    }
+    if !lo.is_finite() {
+        return (DVec3::splat(-1.0), DVec3::splat(1.0));
+    }
+    let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
+    let grow = (hi - lo).max_element().max(20.0 * r_max);
+    (lo - DVec3::splat(grow), hi + DVec3::splat(grow))
+}
+
+/// What went wrong with one particle.
+fn trouble(scene: &Scene, i: usize, domain: &(DVec3, DVec3)) -> Option<String> {
+    let p = &scene.particles;
+    let (x, v) = (p.position[i], p.velocity[i]);
+    if !x.is_finite() || !v.is_finite() || !p.angular_velocity[i].is_finite() {
+        return Some(format!("particle {i} has a non-finite position or velocity (NaN)"));
+    }
+    let m = &scene.materials[p.material[i].index()];
+    // A grain faster than a tenth of its material's elastic wave speed √(E/ρ) implies strains far
+    // beyond what the contact law describes: energy is being created, not transferred.
+    let v_limit = 0.1 * (m.youngs / m.density).sqrt();
+    if v.length() > v_limit {
+        return Some(format!(
+            "runaway kinetic energy: particle {i} moves at {:.3e} m/s, above 10 % of the elastic wave speed of `{}` ({v_limit:.3e} m/s)",
+            v.length(),
+            m.name
+        ));
+    }
+    if x.cmplt(domain.0).any() || x.cmpgt(domain.1).any() {
+        return Some(format!("particle {i} left the domain at ({:.4e}, {:.4e}, {:.4e}) m", x.x, x.y, x.z));
+    }
+    None
+}
+
+/// Largest overlap over contact pairs, as a fraction of the smaller radius.
+pub fn max_overlap_ratio(scene: &Scene) -> f64 {
+    let p = &scene.particles;
+    let list = &scene.contacts.pairs;
+    (0..list.len())
+        .into_par_iter()
+        .map(|k| {
+            let (i, j) = (list.i[k] as usize, list.j[k] as usize);
+            let d = (p.position[j] - p.position[i]).length();
+            (p.radius[i] + p.radius[j] - d).max(0.0) / p.radius[i].min(p.radius[j])
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+pub fn check(scene: &Scene, domain: &(DVec3, DVec3)) -> Result<(), SolverError> {
+    let bad = (0..scene.particles.len())
+        .into_par_iter()
+        .find_first(|&i| trouble(scene, i, domain).is_some());
+    let Some(i) = bad else { return Ok(()) };
+    let what = trouble(scene, i, domain).unwrap_or_default();
+    let advice = timestep::advise(scene);
+    let dt = scene.options.dt.unwrap_or(f64::NAN);
+    let overlap = max_overlap_ratio(scene);
+    let cause = if dt > 0.2 * advice.critical {
+        format!(
+            "time step too large: dt = {dt:.3e} s is {:.2} of the critical {:.3e} s ({}-limited); use at most 0.1-0.2 of it",
+            dt / advice.critical,
+            advice.critical,
+            advice.limiting
+        )
+    } else if overlap > 0.05 {
+        format!("large overlap: {:.1} % of a radius between two particles (check the initial positions)", 100.0 * overlap)
+    } else {
+        format!(
+            "unknown: dt = {dt:.3e} s is {:.2} of the critical step and the largest overlap is {:.2} % of a radius; check forces and wall motion",
+            dt / advice.critical,
+            100.0 * overlap
+        )
+    };
+    Err(SolverError::BlowUp { step: scene.steps, time: scene.time, what, cause })
+}

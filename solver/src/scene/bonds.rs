@@ -1,0 +1,188 @@
+//! Solid bonds between particles (physics.md §3) as column arrays, their models and the log of
+//! breaks. The force laws live in model/bond_*.rs; this file only holds state.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use super::ids::BondModelId;
+
+/// The bond material models of physics.md §3. Stresses in Pa, strains dimensionless.
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum BondLaw {
+    /// Linear; breaks when σ ≥ σ_max or τ ≥ τ_max.
+    Elastic {
+        tensile_strength: f64,
+        shear_strength: f64,
+    },
+    /// Elastic–perfectly-plastic in the normal direction, yield Y in tension and Y·c in
+    /// compression; breaks at ε ≥ ε_break (and at ε ≤ −ε_break,c when given).
+    Elastoplastic {
+        yield_stress: f64,
+        compression_ratio: f64,
+        breakage_strain: f64,
+        compression_breakage_strain: Option<f64>,
+        /// Cap the shear stress at Y.
+        shear_cap: bool,
+    },
+    /// Micro-cracking elastic–plastic (Rotter, Dosta & Düster 2023): above the yield stress the
+    /// stress drops to σ·w·U (U uniform in (0,1), counter-based); breaks at ε ≥ ε_break.
+    Microcracking {
+        yield_stress: f64,
+        shear_yield_stress: f64,
+        weakening: f64,
+        breakage_strain: f64,
+    },
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BondModel {
+    pub youngs: f64,
+    pub poisson: f64,
+    pub law: BondLaw,
+    /// Viscous bond damping coefficient (0 = off): force −c·(stiffness-weighted) relative velocity.
+    pub damping: f64,
+}
+
+impl BondModel {
+    /// G_b = E_b / (2(1+ν_b))
+    pub fn shear_modulus(&self) -> f64 {
+        self.youngs / (2.0 * (1.0 + self.poisson))
+    }
+}
+
+/// Which stress dominated when a bond broke.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FailureMode {
+    Tension,
+    Shear,
+    Bending,
+    Torsion,
+    Compression,
+}
+
+impl FailureMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            FailureMode::Tension => "tension",
+            FailureMode::Shear => "shear",
+            FailureMode::Bending => "bending",
+            FailureMode::Torsion => "torsion",
+            FailureMode::Compression => "compression",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BreakRecord {
+    pub time: f64,
+    pub step: u64,
+    pub bond: u32,
+    pub a: u32,
+    pub b: u32,
+    pub midpoint: [f64; 3],
+    pub mode: FailureMode,
+    /// The failing stress (or strain) over its limit, ≥ 1.
+    pub ratio: f64,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Bonds {
+    pub a: Vec<u32>,
+    pub b: Vec<u32>,
+    pub model: Vec<BondModelId>,
+    /// d_b [m]
+    pub diameter: Vec<f64>,
+    /// L₀: centre distance at creation [m]
+    pub length0: Vec<f64>,
+    pub intact: Vec<bool>,
+    /// Bond axis n_b of the previous step (for the incremental frame rotation).
+    pub axis: Vec<DVec3>,
+    /// Shear displacement ξ_b [m].
+    pub shear: Vec<DVec3>,
+    /// Torsion moment vector (along the axis) [N·m].
+    pub torsion: Vec<DVec3>,
+    /// Bending moment vector (perpendicular to the axis) [N·m].
+    pub bending: Vec<DVec3>,
+    /// Plastic strain ε_p of the normal response.
+    pub plastic_strain: Vec<f64>,
+    /// Micro-crack events so far: the counter of the random stream of this bond.
+    pub events: Vec<u32>,
+    /// Results of the last force pass: force on particle a (b gets the opposite) and torques.
+    pub force_on_a: Vec<DVec3>,
+    pub torque_on_a: Vec<DVec3>,
+    pub torque_on_b: Vec<DVec3>,
+    /// Bonds of each particle in CSR form (gather of bond forces per particle).
+    pub per_particle_offsets: Vec<u32>,
+    pub per_particle: Vec<u32>,
+    pub breaks: Vec<BreakRecord>,
+    pub microcracks: u64,
+    /// Elastic energy released by micro-cracks [J].
+    pub microcrack_energy: f64,
+}
+
+impl Bonds {
+    pub fn len(&self) -> usize {
+        self.a.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.a.is_empty()
+    }
+
+    pub fn intact_count(&self) -> usize {
+        self.intact.iter().filter(|&&x| x).count()
+    }
+
+    pub fn push(&mut self, a: u32, b: u32, model: BondModelId, diameter: f64, length0: f64, axis: DVec3) -> usize {
+        self.a.push(a);
+        self.b.push(b);
+        self.model.push(model);
+        self.diameter.push(diameter);
+        self.length0.push(length0);
+        self.intact.push(true);
+        self.axis.push(axis);
+        self.shear.push(DVec3::ZERO);
+        self.torsion.push(DVec3::ZERO);
+        self.bending.push(DVec3::ZERO);
+        self.plastic_strain.push(0.0);
+        self.events.push(0);
+        self.force_on_a.push(DVec3::ZERO);
+        self.torque_on_a.push(DVec3::ZERO);
+        self.torque_on_b.push(DVec3::ZERO);
+        self.a.len() - 1
+    }
+
+    /// Rebuilds the per-particle CSR index; bonds of a particle in ascending bond order.
+    pub fn index_by_particle(&mut self, particles: usize) {
+        let mut counts = vec![0u32; particles + 1];
+        for k in 0..self.len() {
+            counts[self.a[k] as usize + 1] += 1;
+            counts[self.b[k] as usize + 1] += 1;
+        }
+        for i in 0..particles {
+            counts[i + 1] += counts[i];
+        }
+        let mut fill = counts.clone();
+        let mut list = vec![0u32; 2 * self.len()];
+        for k in 0..self.len() {
+            for p in [self.a[k], self.b[k]] {
+                list[fill[p as usize] as usize] = k as u32;
+                fill[p as usize] += 1;
+            }
+        }
+        self.per_particle_offsets = counts;
+        self.per_particle = list;
+    }
+
+    /// True if particles p and q share an intact bond.
+    pub fn bonded(&self, p: u32, q: u32) -> bool {
+        let (lo, hi) = (
+            self.per_particle_offsets[p as usize] as usize,
+            self.per_particle_offsets[p as usize + 1] as usize,
+        );
+        self.per_particle[lo..hi].iter().any(|&k| {
+            let k = k as usize;
+            self.intact[k] && (self.a[k] == q || self.b[k] == q)
+        })
+    }
+}

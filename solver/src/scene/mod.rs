@@ -1,0 +1,213 @@
+//! What a simulation is: plain data, no scratch space. Backends read and advance it.
+
+pub mod bonds;
+pub mod contacts;
+pub mod ids;
+pub mod interaction;
+pub mod material;
+pub mod options;
+pub mod particles;
+pub mod walls;
+
+pub use bonds::{BondLaw, BondModel, Bonds, BreakRecord, FailureMode};
+pub use contacts::Contacts;
+pub use ids::{BondId, BondModelId, MaterialId, ParticleId, WallId};
+pub use interaction::{Interaction, PairConstants, PairTable};
+pub use material::Material;
+pub use options::Options;
+pub use particles::Particles;
+pub use walls::{Wall, WallMotion, WallShape};
+
+use crate::error::{positive, SolverError};
+use glam::DVec3;
+
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    pub materials: Vec<Material>,
+    pub interactions: PairTable,
+    pub particles: Particles,
+    pub walls: Vec<Wall>,
+    pub bond_models: Vec<BondModel>,
+    pub bonds: Bonds,
+    pub contacts: Contacts,
+    pub options: Options,
+    /// Simulated time [s].
+    pub time: f64,
+    pub steps: u64,
+    /// Set after the leap-frog start (the first half kick).
+    pub started: bool,
+}
+
+impl Scene {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn add_material(&mut self, material: Material) -> MaterialId {
+        if let Some(k) = self.materials.iter().position(|m| m.name == material.name) {
+            self.materials[k] = material;
+            return MaterialId(k as u32);
+        }
+        self.materials.push(material);
+        self.interactions.resize(self.materials.len());
+        MaterialId(self.materials.len() as u32 - 1)
+    }
+
+    pub fn material_id(&self, name: &str) -> Option<MaterialId> {
+        self.materials
+            .iter()
+            .position(|m| m.name == name)
+            .map(|k| MaterialId(k as u32))
+    }
+
+    fn check_material(&self, m: MaterialId) -> Result<&Material, SolverError> {
+        self.materials
+            .get(m.index())
+            .ok_or_else(|| SolverError::invalid("material", m.0, "no such material in this scene"))
+    }
+
+    pub fn set_interaction(&mut self, a: MaterialId, b: MaterialId, inter: Interaction) -> Result<(), SolverError> {
+        self.check_material(a)?;
+        self.check_material(b)?;
+        self.interactions.set(a, b, inter);
+        Ok(())
+    }
+
+    /// Adds a sphere at rest; the particle list changes, so contact lists are rebuilt.
+    pub fn add_sphere(&mut self, position: DVec3, radius: f64, material: MaterialId) -> Result<ParticleId, SolverError> {
+        positive("radius", radius)?;
+        check_finite_vec("position", position)?;
+        let density = self.check_material(material)?.density;
+        let k = self.particles.push(position, radius, density, material);
+        self.contacts.valid = false;
+        Ok(ParticleId(k as u32))
+    }
+
+    pub fn add_wall(&mut self, shape: WallShape, material: MaterialId) -> Result<WallId, SolverError> {
+        self.check_material(material)?;
+        let shape = match shape {
+            WallShape::Plate { point, normal, radius } => {
+                check_finite_vec("point", point)?;
+                if let Some(r) = radius {
+                    positive("radius", r)?;
+                }
+                WallShape::Plate { point, normal: unit("normal", normal)?, radius }
+            }
+            WallShape::Cylinder { base, axis, radius, height } => {
+                check_finite_vec("base", base)?;
+                WallShape::Cylinder {
+                    base,
+                    axis: unit("axis", axis)?,
+                    radius: positive("radius", radius)?,
+                    height: positive("height", height)?,
+                }
+            }
+        };
+        self.walls.push(Wall::new(shape, material));
+        self.contacts.valid = false;
+        Ok(WallId(self.walls.len() as u32 - 1))
+    }
+
+    pub fn add_bond_model(&mut self, model: BondModel) -> BondModelId {
+        self.bond_models.push(model);
+        BondModelId(self.bond_models.len() as u32 - 1)
+    }
+
+    /// Bonds two particles with a cylinder of diameter `diameter`; L₀ is their current distance.
+    pub fn add_bond(&mut self, a: ParticleId, b: ParticleId, diameter: f64, model: BondModelId) -> Result<BondId, SolverError> {
+        let n = self.particles.len();
+        for (key, p) in [("a", a), ("b", b)] {
+            if p.index() >= n {
+                return Err(SolverError::invalid(key, p.0, "no such particle"));
+            }
+        }
+        if a == b {
+            return Err(SolverError::invalid("b", b.0, "a bond needs two different particles"));
+        }
+        if model.index() >= self.bond_models.len() {
+            return Err(SolverError::invalid("model", model.0, "no such bond model"));
+        }
+        positive("diameter", diameter)?;
+        // Store the lower index first so a bond's frame does not depend on argument order.
+        let (a, b) = if a < b { (a, b) } else { (b, a) };
+        let d = self.particles.position[b.index()] - self.particles.position[a.index()];
+        let length = d.length();
+        if !(length > 0.0) {
+            return Err(SolverError::invalid("b", b.0, "bonded particles must not coincide"));
+        }
+        let k = self.bonds.push(a.0, b.0, model, diameter, length, d / length);
+        Ok(BondId(k as u32))
+    }
+
+    /// Time step in use; an error if none was set.
+    pub fn dt(&self) -> Result<f64, SolverError> {
+        match self.options.dt {
+            Some(dt) if dt.is_finite() && dt > 0.0 => Ok(dt),
+            Some(dt) => Err(SolverError::invalid("dt", dt, "must be a finite number > 0")),
+            None => Err(SolverError::invalid(
+                "dt",
+                "unset",
+                "set a time step, e.g. 0.1 * critical_dt()",
+            )),
+        }
+    }
+
+    /// Verlet skin in use.
+    pub fn skin(&self) -> f64 {
+        self.options.skin.unwrap_or_else(|| {
+            let rmin = self.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+            if rmin.is_finite() { 0.2 * rmin } else { 0.0 }
+        })
+    }
+
+    /// Contact constants of every material pair (None where no interaction was set).
+    pub fn pair_constants(&self) -> Vec<Option<PairConstants>> {
+        self.interactions.constants(&self.materials)
+    }
+
+    /// Checks that every pair of materials that can touch has an interaction.
+    pub fn validate(&self) -> Result<(), SolverError> {
+        self.dt()?;
+        let n = self.materials.len();
+        let mut used = vec![false; n];
+        for m in &self.particles.material {
+            used[m.index()] = true;
+        }
+        let missing = |a: usize, b: usize| SolverError::MissingInteraction {
+            a: self.materials[a].name.clone(),
+            b: self.materials[b].name.clone(),
+        };
+        for a in 0..n {
+            for b in a..n {
+                if used[a] && used[b] && self.interactions.get(MaterialId(a as u32), MaterialId(b as u32)).is_none() {
+                    return Err(missing(a, b));
+                }
+            }
+            if used[a] {
+                for w in &self.walls {
+                    if self.interactions.get(MaterialId(a as u32), w.material).is_none() {
+                        return Err(missing(a, w.material.index()));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_finite_vec(key: &str, v: DVec3) -> Result<DVec3, SolverError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(SolverError::invalid(key, v, "must be finite"))
+    }
+}
+
+fn unit(key: &str, v: DVec3) -> Result<DVec3, SolverError> {
+    let l = check_finite_vec(key, v)?.length();
+    if l > 0.0 {
+        Ok(v / l)
+    } else {
+        Err(SolverError::invalid(key, v, "must be a non-zero vector"))
+    }
+}
