@@ -1,1 +1,80 @@
-fn main() {}
+//! `dembpm`: the command line. Each subcommand is a thin layer over the solver crate.
+//!
+//! Exit codes: 0 success, 1 an error in a script or a simulation, 2 a bad command line.
+
+mod api;
+mod backend;
+mod bench;
+mod context;
+mod curve;
+mod engine;
+mod errors;
+mod frames;
+mod info;
+mod options;
+mod plot;
+mod progress;
+mod reference;
+mod repl;
+mod run;
+mod stdlib;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "dembpm", version, about = "DEM + bonded particle simulator for crushable granules")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a Rhai script.
+    Script(run::ScriptArgs),
+    /// An interactive session: history, multi-line input, Tab completion, help(name).
+    Repl(repl::ReplArgs),
+    /// Version, backends and the GPU adapters found.
+    Info,
+    /// Throughput and memory figures (cases: contacts, bonds, spt, batch, mpt-scale).
+    Bench(bench::BenchArgs),
+}
+
+/// Why a command failed, which decides the exit code.
+pub enum Failure {
+    /// The command line itself is wrong (exit code 2).
+    Usage(String),
+    /// The script or the simulation failed (exit code 1).
+    Run(String),
+}
+
+/// Panics inside bindings become script errors with a line; the default hook would print a second,
+/// confusing report first. `RUST_BACKTRACE` keeps it, for debugging.
+fn quiet_panics(command: impl FnOnce() -> Result<(), Failure>) -> Result<(), Failure> {
+    if std::env::var_os("RUST_BACKTRACE").is_none() {
+        std::panic::set_hook(Box::new(|_| {}));
+    }
+    command()
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Script(args) => quiet_panics(|| run::run(&args)),
+        Command::Repl(args) => quiet_panics(|| repl::run(&args)),
+        Command::Info => info::run().map_err(Failure::Run),
+        Command::Bench(args) => bench::run(&args).map_err(Failure::Run),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Usage(message)) => {
+            eprintln!("error: {message}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(message)) => {
+            eprintln!("error: {message}");
+            ExitCode::from(1)
+        }
+    }
+}

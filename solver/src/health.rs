@@ -77,16 +77,34 @@ pub fn max_overlap_ratio(scene: &Scene) -> f64 {
         .reduce(|| 0.0, f64::max)
 }
 
+/// A wall whose state is no longer finite (a NaN velocity, or a servo fed a NaN force).
+fn wall_trouble(scene: &Scene) -> Option<String> {
+    let k = scene
+        .walls
+        .iter()
+        .position(|w| !(w.displacement.is_finite() && w.velocity.is_finite() && w.force.is_finite()))?;
+    Some(format!("wall {k} has a non-finite position, velocity or force (NaN)"))
+}
+
 pub fn check(scene: &Scene, domain: &(DVec3, DVec3)) -> Result<(), SolverError> {
-    let bad = (0..scene.particles.len())
-        .into_par_iter()
-        .find_first(|&i| trouble(scene, i, domain).is_some());
-    let Some(i) = bad else { return Ok(()) };
-    let what = trouble(scene, i, domain).unwrap_or_default();
+    let what = match wall_trouble(scene) {
+        Some(what) => what,
+        None => {
+            let bad = (0..scene.particles.len())
+                .into_par_iter()
+                .find_first(|&i| trouble(scene, i, domain).is_some());
+            let Some(i) = bad else { return Ok(()) };
+            trouble(scene, i, domain).unwrap_or_default()
+        }
+    };
     let advice = timestep::advise(scene);
     let dt = scene.options.dt.unwrap_or(f64::NAN);
-    let overlap = max_overlap_ratio(scene);
-    let cause = if dt > 0.2 * advice.critical {
+    // The overlap that launched the particles is usually gone by now: take the largest one the
+    // contact passes saw since the last check as well.
+    let overlap = max_overlap_ratio(scene).max(scene.contacts.peak_overlap);
+    // With non-finite velocities the advisor's Hertz estimate collapses to zero and would blame
+    // any time step: only a positive critical step says something about dt.
+    let cause = if advice.critical > 0.0 && dt > 0.2 * advice.critical {
         format!(
             "time step too large: dt = {dt:.3e} s is {:.2} of the critical {:.3e} s ({}-limited); use at most 0.1-0.2 of it",
             dt / advice.critical,
@@ -94,7 +112,10 @@ pub fn check(scene: &Scene, domain: &(DVec3, DVec3)) -> Result<(), SolverError> 
             advice.limiting
         )
     } else if overlap > 0.05 {
-        format!("large overlap: {:.1} % of a radius between two particles (check the initial positions)", 100.0 * overlap)
+        format!(
+            "large overlap: {:.1} % of a particle radius in a contact (check the initial positions and the wall motion)",
+            100.0 * overlap
+        )
     } else {
         format!(
             "unknown: dt = {dt:.3e} s is {:.2} of the critical step and the largest overlap is {:.2} % of a radius; check forces and wall motion",

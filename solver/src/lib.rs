@@ -5,12 +5,16 @@
 //! function per force law, [`neighbours`] builds the contact candidate lists, [`cpu`] advances a
 //! scene, [`health`] stops runs that blow up.
 
+pub mod agglomerate;
+pub mod backend;
 pub mod cpu;
 pub mod error;
+pub mod gpu;
 pub mod health;
 pub mod model;
 pub mod neighbours;
 pub mod output;
+pub mod rig;
 pub mod scene;
 
 pub use error::SolverError;

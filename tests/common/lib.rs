@@ -1,1 +1,8 @@
-//! Shared helpers for the end-to-end tests.
+//! Shared helpers for the end-to-end and verification tests: seeded random numbers, the Hertz
+//! reference formulas of validation.md, two-body impact scenes and their measurement, random
+//! packings.
+
+pub mod hertz;
+pub mod impact;
+pub mod packing;
+pub mod rng;

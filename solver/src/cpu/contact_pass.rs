@@ -12,58 +12,76 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
     let attractive = scene.options.attractive_normal;
     let list = &mut scene.contacts.pairs;
     let (ii, jj) = (&list.i, &list.j);
-    list.force_on_j
-        .par_iter_mut()
-        .zip(list.torque_on_i.par_iter_mut())
-        .zip(list.torque_on_j.par_iter_mut())
-        .zip(list.tangential.par_iter_mut())
-        .zip(list.touching.par_iter_mut())
+    // Fixed-size chunks of slots, each a plain loop: cheap to iterate, and a chunk's work does
+    // not depend on the thread count (the results are per slot anyway). Each chunk also returns
+    // its largest overlap ratio for the health check (a max: the same for any thread count).
+    let peak = list
+        .force_on_j
+        .par_chunks_mut(CHUNK)
+        .zip(list.torque_on_i.par_chunks_mut(CHUNK))
+        .zip(list.torque_on_j.par_chunks_mut(CHUNK))
+        .zip(list.tangential.par_chunks_mut(CHUNK))
+        .zip(list.touching.par_chunks_mut(CHUNK))
         .enumerate()
-        .with_min_len(512)
-        .for_each(|(k, ((((f_j, t_i), t_j), xi), touching))| {
-            let (i, j) = (ii[k] as usize, jj[k] as usize);
-            let d = p.position[j] - p.position[i];
-            let dist2 = d.length_squared();
-            let reach = p.radius[i] + p.radius[j];
-            if dist2 >= reach * reach || (skip_bonded && bonds.bonded(i as u32, j as u32)) {
-                // Not touching: the history of this contact is deleted.
-                *f_j = DVec3::ZERO;
-                *t_i = DVec3::ZERO;
-                *t_j = DVec3::ZERO;
-                *xi = DVec3::ZERO;
-                *touching = false;
-                return;
-            }
-            let dist = dist2.sqrt();
-            let n = d / dist;
-            let overlap = reach - dist;
-            let (arm_i, arm_j) = (p.radius[i] - 0.5 * overlap, p.radius[j] - 0.5 * overlap);
-            let c = constants[p.material[i].index() * n_mat + p.material[j].index()]
-                .expect("validated: every touching material pair has constants");
-            let inp = ContactInput {
-                n,
-                overlap,
-                arm_i,
-                arm_j,
-                v_rel: contact_velocity(
-                    p.velocity[i],
-                    p.angular_velocity[i],
-                    arm_i,
-                    p.velocity[j],
-                    p.angular_velocity[j],
-                    arm_j,
+        .map(|(chunk, ((((f_j, t_i), t_j), xi), touching))| {
+            let base = chunk * CHUNK;
+            let mut peak: f64 = 0.0;
+            for s in 0..f_j.len() {
+                let (i, j) = (ii[base + s] as usize, jj[base + s] as usize);
+                let d = p.position[j] - p.position[i];
+                let dist2 = d.length_squared();
+                let reach = p.radius[i] + p.radius[j];
+                if dist2 >= reach * reach || (skip_bonded && bonds.bonded(i as u32, j as u32)) {
+                    // Not touching: the history of this contact is deleted. Most candidates
+                    // stay apart for many steps, so only a contact that just opened is cleared.
+                    if touching[s] {
+                        f_j[s] = DVec3::ZERO;
+                        t_i[s] = DVec3::ZERO;
+                        t_j[s] = DVec3::ZERO;
+                        xi[s] = DVec3::ZERO;
+                        touching[s] = false;
+                    }
+                    continue;
+                }
+                let dist = dist2.sqrt();
+                let n = d * (1.0 / dist);
+                let overlap = reach - dist;
+                peak = peak.max(overlap / p.radius[i].min(p.radius[j]));
+                let (arm_i, arm_j) = (p.radius[i] - 0.5 * overlap, p.radius[j] - 0.5 * overlap);
+                let c = constants[p.material[i].index() * n_mat + p.material[j].index()]
+                    .as_ref()
+                    .expect("validated: every touching material pair has constants");
+                let inp = ContactInput {
                     n,
-                ),
-                omega_rel: p.angular_velocity[i] - p.angular_velocity[j],
-                r_star: p.radius[i] * p.radius[j] / reach,
-                m_star: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
-                inv_inertia: 1.0 / p.inertia[i] + 1.0 / p.inertia[j],
-            };
-            let out = hertz_mindlin(&c, &inp, *xi, dt, attractive);
-            *f_j = out.force_on_j;
-            *t_i = out.torque_on_i;
-            *t_j = out.torque_on_j;
-            *xi = out.tangential;
-            *touching = true;
-        });
+                    overlap,
+                    arm_i,
+                    arm_j,
+                    v_rel: contact_velocity(
+                        p.velocity[i],
+                        p.angular_velocity[i],
+                        arm_i,
+                        p.velocity[j],
+                        p.angular_velocity[j],
+                        arm_j,
+                        n,
+                    ),
+                    omega_rel: p.angular_velocity[i] - p.angular_velocity[j],
+                    r_star: p.radius[i] * p.radius[j] / reach,
+                    m_star: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
+                    inertia: [p.inertia[i], p.inertia[j]],
+                };
+                let out = hertz_mindlin(c, &inp, xi[s], dt, attractive);
+                f_j[s] = out.force_on_j;
+                t_i[s] = out.torque_on_i;
+                t_j[s] = out.torque_on_j;
+                xi[s] = out.tangential;
+                touching[s] = true;
+            }
+            peak
+        })
+        .reduce(|| 0.0, f64::max);
+    scene.contacts.peak_overlap = scene.contacts.peak_overlap.max(peak);
 }
+
+/// Slots per parallel work item.
+const CHUNK: usize = 1024;

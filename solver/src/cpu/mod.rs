@@ -4,6 +4,7 @@
 //! neighbours → pair contacts → wall contacts → bonds → gather + gravity + kick + drift →
 //! wall sums → servo → move walls → health check.
 
+mod bond_pass;
 mod contact_pass;
 mod integrate;
 mod wall_pass;
@@ -51,7 +52,10 @@ fn advance(scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
     let constants = scene.pair_constants();
     let n_mat = scene.materials.len();
     let skin = scene.skin();
-    if scene.bonds.per_particle_offsets.len() != scene.particles.len() + 1 {
+    // Bonds or particles added since the last run: re-index (cheap, once per advance call).
+    if scene.bonds.per_particle_offsets.len() != scene.particles.len() + 1
+        || scene.bonds.per_particle.len() != 2 * scene.bonds.len()
+    {
         scene.bonds.index_by_particle(scene.particles.len());
     }
     let domain = health::domain(scene);
@@ -61,6 +65,7 @@ fn advance(scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
         }
         contact_pass::run(scene, &constants, n_mat, dt);
         wall_pass::run(scene, &constants, n_mat, dt);
+        bond_pass::run(scene, dt);
         // Leap-frog: the first step kicks half a step, so velocities live at half steps.
         let kick = if scene.started { dt } else { 0.5 * dt };
         integrate::gather_kick_drift(scene, kick, dt);
@@ -70,7 +75,10 @@ fn advance(scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
         scene.steps += 1;
         if scene.steps % scene.options.health_interval.max(1) == 0 {
             health::check(scene, &domain)?;
+            scene.contacts.peak_overlap = 0.0;
         }
     }
-    health::check(scene, &domain)
+    health::check(scene, &domain)?;
+    scene.contacts.peak_overlap = 0.0;
+    Ok(())
 }

@@ -23,7 +23,8 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
     let attractive = scene.options.attractive_normal;
     let list = &mut scene.contacts.walls;
     let (pp, ww) = (&list.particle, &list.wall);
-    list.force_on_wall
+    let peak = list
+        .force_on_wall
         .par_iter_mut()
         .zip(list.moment_on_wall.par_iter_mut())
         .zip(list.torque_on_particle.par_iter_mut())
@@ -31,7 +32,7 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
         .zip(list.touching.par_iter_mut())
         .enumerate()
         .with_min_len(256)
-        .for_each(|(k, ((((f_w, m_w), t_p), xi), touching))| {
+        .map(|(k, ((((f_w, m_w), t_p), xi), touching))| {
             let (i, wall) = (pp[k] as usize, &walls[ww[k] as usize]);
             let Some(t) = touch(wall, p.position[i], p.radius[i]) else {
                 *f_w = DVec3::ZERO;
@@ -39,7 +40,7 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
                 *t_p = DVec3::ZERO;
                 *xi = DVec3::ZERO;
                 *touching = false;
-                return;
+                return 0.0;
             };
             let arm = p.radius[i] - 0.5 * t.overlap;
             let c = constants[p.material[i].index() * n_mat + wall.material.index()]
@@ -53,7 +54,7 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
                 omega_rel: p.angular_velocity[i],
                 r_star: p.radius[i],
                 m_star: p.mass[i],
-                inv_inertia: 1.0 / p.inertia[i],
+                inertia: [p.inertia[i], f64::INFINITY],
             };
             let out = hertz_mindlin(&c, &inp, *xi, dt, attractive);
             *f_w = out.force_on_j;
@@ -61,7 +62,10 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
             *t_p = out.torque_on_i;
             *xi = out.tangential;
             *touching = true;
-        });
+            t.overlap / p.radius[i]
+        })
+        .reduce(|| 0.0, f64::max);
+    scene.contacts.peak_overlap = scene.contacts.peak_overlap.max(peak);
 }
 
 /// Sums the slot forces per wall (in slot order: deterministic), then moves the walls.

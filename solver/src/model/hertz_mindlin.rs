@@ -22,8 +22,8 @@ pub struct ContactInput {
     pub omega_rel: DVec3,
     pub r_star: f64,
     pub m_star: f64,
-    /// 1/I_i + 1/I_j (a wall contributes 0): limits the rolling torque to one step's stop.
-    pub inv_inertia: f64,
+    /// Moments of inertia I_i, I_j (a wall: infinite): limit the rolling torque to one step's stop.
+    pub inertia: [f64; 2],
 }
 
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -49,31 +49,34 @@ pub fn hertz_mindlin(c: &PairConstants, inp: &ContactInput, xi: DVec3, dt: f64, 
     let a = (inp.r_star * delta).sqrt();
     let s_n = 2.0 * c.e_star * a;
     let s_t = 8.0 * c.g_star * a;
-    let damp = DAMPING_PREFACTOR * (-c.beta);
 
-    // Normal: Hertz spring plus damping opposing the normal relative velocity.
-    let f_el = 4.0 / 3.0 * c.e_star * inp.r_star.sqrt() * delta * delta.sqrt();
+    // Normal: Hertz spring F = (4/3)E*√R* δ^{3/2}, written as (2/3)·S_n·δ to save two roots,
+    // plus damping opposing the normal relative velocity.
+    let f_el = 2.0 / 3.0 * s_n * delta;
     let v_n = inp.v_rel.dot(n);
-    let f_n = f_el - damp * (s_n * inp.m_star).sqrt() * v_n;
+    // γ_n = 2√(5/6)|β|√(S_n m*); γ_t = γ_n √(S_t/S_n) with the per-pair constant √(S_t/S_n).
+    let gamma_n = DAMPING_PREFACTOR * (-c.beta) * (s_n * inp.m_star).sqrt();
+    let gamma_t = gamma_n * c.tangential_ratio;
+    let f_n = f_el - gamma_n * v_n;
     let f_n = if attractive { f_n } else { f_n.max(0.0) };
     let f_n_plus = f_n.max(0.0);
 
     // Tangential: rotate the spring into the current tangent plane keeping its length, then add
     // this step's tangential displacement.
     let v_t = inp.v_rel - v_n * n;
-    let xi_len = xi.length();
+    let xi_len2 = xi.length_squared();
     let mut xi_t = xi - xi.dot(n) * n;
-    let proj_len = xi_t.length();
-    if proj_len > 0.0 {
-        xi_t *= xi_len / proj_len;
+    let proj_len2 = xi_t.length_squared();
+    if proj_len2 > 0.0 {
+        xi_t *= (xi_len2 / proj_len2).sqrt();
     }
     xi_t += v_t * dt;
-    let mut f_t = -s_t * xi_t - damp * (s_t * inp.m_star).sqrt() * v_t;
+    let mut f_t = -s_t * xi_t - gamma_t * v_t;
     // Coulomb limit on the total trial force against the compressive normal force.
     let limit = c.mu_s * f_n_plus;
-    let f_t_len = f_t.length();
-    if f_t_len > limit {
-        f_t = if f_t_len > 0.0 { f_t * (limit / f_t_len) } else { DVec3::ZERO };
+    let f_t_len2 = f_t.length_squared();
+    if f_t_len2 > limit * limit {
+        f_t = if f_t_len2 > 0.0 { f_t * (limit / f_t_len2.sqrt()) } else { DVec3::ZERO };
         xi_t = if s_t > 0.0 { -f_t / s_t } else { DVec3::ZERO };
     }
 
@@ -89,8 +92,9 @@ pub fn hertz_mindlin(c: &PairConstants, inp: &ContactInput, xi: DVec3, dt: f64, 
         let w_len = w.length();
         if w_len > 0.0 {
             let mut m = c.mu_r * inp.r_star * f_el;
-            if inp.inv_inertia > 0.0 {
-                m = m.min(w_len / (dt * inp.inv_inertia));
+            let inv_inertia = 1.0 / inp.inertia[0] + 1.0 / inp.inertia[1];
+            if inv_inertia > 0.0 {
+                m = m.min(w_len / (dt * inv_inertia));
             }
             let m_r = -m * w / w_len;
             torque_on_i += m_r;
@@ -111,7 +115,7 @@ mod tests {
     use super::*;
 
     fn constants() -> PairConstants {
-        PairConstants { e_star: 1e9, g_star: 4e8, beta: -0.2, mu_s: 0.5, mu_r: 0.0 }
+        PairConstants { e_star: 1e9, g_star: 4e8, beta: -0.2, mu_s: 0.5, mu_r: 0.0, tangential_ratio: (4.0f64 * 4e8 / 1e9).sqrt() }
     }
 
     fn input(overlap: f64, v_rel: DVec3) -> ContactInput {
@@ -124,7 +128,7 @@ mod tests {
             omega_rel: DVec3::ZERO,
             r_star: 0.5e-3,
             m_star: 1e-5,
-            inv_inertia: 0.0,
+            inertia: [f64::INFINITY, f64::INFINITY],
         }
     }
 

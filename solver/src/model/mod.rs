@@ -1,6 +1,13 @@
 //! How forces arise: one pure function per file, unit-tested against its closed form. Each has a
 //! WGSL twin of the same stem under shaders/model/.
 
+pub mod bond_damping;
+pub mod bond_elastic;
+pub mod bond_elastoplastic;
+pub mod bond_frame;
+pub mod bond_microcracking;
+pub mod bond_step;
+pub mod counter_rng;
 pub mod hertz_mindlin;
 pub mod restitution;
 pub mod timestep;

@@ -78,6 +78,6 @@ mod tests {
         let t = rayleigh_time(0.01, 2800.0, 20e9, 0.2);
         let expect = std::f64::consts::PI * 0.01 * (2800.0f64 / 20e9).sqrt() / (0.1631 * 0.2 + 0.8766);
         assert_eq!(t, expect);
-        assert!(t > 1e-6 && t < 1e-5);
+        assert!(t > 1e-6 && t < 1e-4);
     }
 }

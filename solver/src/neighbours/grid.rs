@@ -16,11 +16,13 @@ impl CellGrid {
     /// particles far apart), cells grow so the grid never has more than ~4 cells per particle.
     pub fn new(x: &[DVec3], min_cell: f64) -> Self {
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for p in x {
+        // Non-finite positions (a run blowing up between two health checks) stay out of the box:
+        // an infinite extent would never fit the cell budget. They are clamped into edge cells.
+        for p in x.iter().filter(|p| p.is_finite()) {
             lo = lo.min(*p);
             hi = hi.max(*p);
         }
-        if x.is_empty() {
+        if !lo.is_finite() {
             lo = DVec3::ZERO;
             hi = DVec3::ZERO;
         }

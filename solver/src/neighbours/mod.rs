@@ -36,7 +36,9 @@ pub fn needs_rebuild(contacts: &Contacts, particles: &Particles, walls: &[Wall],
 pub fn rebuild(contacts: &mut Contacts, particles: &Particles, walls: &[Wall], skin: f64) {
     let pairs = build_pairs(particles, skin);
     let mut pairs = with_history(pairs, &contacts.pairs);
-    pairs.touching = vec![false; pairs.len()];
+    // A slot with carried history counts as touching until the next force pass decides; the
+    // pass only clears slots marked touching.
+    pairs.touching = pairs.tangential.iter().map(|xi| *xi != DVec3::ZERO).collect();
     pairs.force_on_j = vec![DVec3::ZERO; pairs.len()];
     pairs.torque_on_i = vec![DVec3::ZERO; pairs.len()];
     pairs.torque_on_j = vec![DVec3::ZERO; pairs.len()];

@@ -96,9 +96,7 @@ impl CsvAppender {
         let path = path.as_ref();
         let text = match std::fs::read_to_string(path) {
             Ok(text) => text,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Self::create(path, columns)
-            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Self::create(path, columns),
             Err(e) => return Err(io_error(path)(e)),
         };
         if text.trim().is_empty() {
@@ -219,18 +217,15 @@ fn parse_fields(path: &Path, line: usize, fields: &[&str], width: usize) -> Resu
         message,
     };
     if fields.len() != width {
-        return Err(error(format!(
-            "expected {width} values, found {}",
-            fields.len()
-        )));
+        return Err(error(format!("expected {width} values, found {}", fields.len())));
     }
     fields
         .iter()
         .enumerate()
         .map(|(column, field)| {
-            field.parse::<f64>().map_err(|_| {
-                error(format!("bad number {field:?} in column {}", column + 1))
-            })
+            field
+                .parse::<f64>()
+                .map_err(|_| error(format!("bad number {field:?} in column {}", column + 1)))
         })
         .collect()
 }
@@ -256,7 +251,12 @@ fn parse_existing<S: AsRef<str>>(path: &Path, text: &str, columns: &[S]) -> Resu
     for (index, line) in lines {
         let line = line.trim();
         if !line.is_empty() {
-            rows.push(parse_fields(path, index + 1, &split_fields(line), expected.len())?);
+            rows.push(parse_fields(
+                path,
+                index + 1,
+                &split_fields(line),
+                expected.len(),
+            )?);
         }
     }
     Ok(rows)
@@ -302,10 +302,7 @@ mod tests {
     use super::*;
 
     fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!(
-            "dembpm-output-csv-{}-{name}",
-            std::process::id()
-        ));
+        let dir = std::env::temp_dir().join(format!("dembpm-output-csv-{}-{name}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         dir.join("data.csv")
     }
@@ -383,7 +380,11 @@ mod tests {
     #[test]
     fn reader_accepts_common_layouts() {
         let path = scratch("layouts");
-        std::fs::write(&path, "\u{feff}# measured\nstrain\tstress_Pa\n0 0\n\n1e-3\t2.5e6\r\n").unwrap();
+        std::fs::write(
+            &path,
+            "\u{feff}# measured\nstrain\tstress_Pa\n0 0\n\n1e-3\t2.5e6\r\n",
+        )
+        .unwrap();
         let (x, y) = read_two_columns(&path).unwrap();
         assert_eq!(x, vec![0.0, 1e-3]);
         assert_eq!(y, vec![0.0, 2.5e6]);

@@ -79,7 +79,10 @@ impl Manifest {
     pub fn write(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         if !self.wall_s.is_finite() {
-            return Err(OutputError::Invalid(format!("wall time {} is not finite", self.wall_s)));
+            return Err(OutputError::Invalid(format!(
+                "wall time {} is not finite",
+                self.wall_s
+            )));
         }
         std::fs::write(path, self.to_json()).map_err(io_error(path))
     }
@@ -146,7 +149,10 @@ fn civil_from_days(days: i64) -> (i64, u32, u32) {
 
     // First day of each month, counted from 1 March.
     const MONTH_STARTS: [i64; 12] = [0, 31, 61, 92, 122, 153, 184, 214, 245, 275, 306, 337];
-    let index = MONTH_STARTS.iter().rposition(|&start| start <= day_of_year).unwrap_or(0);
+    let index = MONTH_STARTS
+        .iter()
+        .rposition(|&start| start <= day_of_year)
+        .unwrap_or(0);
     let day = (day_of_year - MONTH_STARTS[index] + 1) as u32;
     // Index 0 is March; indices 10 and 11 are January and February of the
     // following calendar year.

@@ -98,7 +98,7 @@ pub fn write_particles(path: impl AsRef<Path>, frame: &ParticleFrame) -> Result<
         Array::optional_i32("material", frame.materials, n)?,
     ];
     point_data.push(if frame.ids.is_empty() {
-        Array::i32("id", index_ids(n)?)
+        Some(Array::i32("id", index_ids(n)?))
     } else {
         Array::optional_i32("id", frame.ids, n)?
     });
@@ -166,7 +166,11 @@ pub fn write_walls(path: impl AsRef<Path>, walls: &[Wall], segments: usize) -> R
     for wall in walls {
         mesh.add(wall, segments)?;
     }
-    let ids = mesh.wall_ids.iter().map(|&id| to_i32("wall_id", id)).collect::<Result<_>>()?;
+    let ids = mesh
+        .wall_ids
+        .iter()
+        .map(|&id| to_i32("wall_id", id))
+        .collect::<Result<_>>()?;
     let grid = Grid {
         points: &mesh.points,
         cells: &mesh.cells,
@@ -489,12 +493,7 @@ impl WallMesh {
                 let (u, v) = plane_basis(unit(normal, wall.id)?);
                 positive(half_size, "half size", wall.id)?;
                 let (u, v) = (u * half_size, v * half_size);
-                let corners = vec![
-                    center - u - v,
-                    center + u - v,
-                    center + u + v,
-                    center - u + v,
-                ];
+                let corners = vec![center - u - v, center + u - v, center + u + v, center - u + v];
                 self.add_polygon(wall.id, corners);
             }
             WallShape::Cylinder {
@@ -667,7 +666,12 @@ fn write_attribute_block(out: &mut impl Write, tag: &str, arrays: &[Array]) -> s
     writeln!(out, "      </{tag}>")
 }
 
-fn open_array(out: &mut impl Write, kind: &str, name: Option<&str>, components: usize) -> std::io::Result<()> {
+fn open_array(
+    out: &mut impl Write,
+    kind: &str,
+    name: Option<&str>,
+    components: usize,
+) -> std::io::Result<()> {
     write!(out, "        <DataArray type=\"{kind}\"")?;
     if let Some(name) = name {
         write!(out, " Name=\"{}\"", escape(name))?;
@@ -682,7 +686,12 @@ fn close_array(out: &mut impl Write) -> std::io::Result<()> {
     writeln!(out, "        </DataArray>")
 }
 
-fn write_integers<T: std::fmt::Display>(out: &mut impl Write, kind: &str, name: &str, values: &[T]) -> std::io::Result<()> {
+fn write_integers<T: std::fmt::Display>(
+    out: &mut impl Write,
+    kind: &str,
+    name: &str,
+    values: &[T],
+) -> std::io::Result<()> {
     open_array(out, kind, Some(name), 1)?;
     for v in values {
         writeln!(out, "{v}")?;
@@ -743,10 +752,7 @@ mod tests {
         }
 
         fn numbers(&self) -> Vec<f64> {
-            self.text
-                .split_whitespace()
-                .map(|t| t.parse().unwrap())
-                .collect()
+            self.text.split_whitespace().map(|t| t.parse().unwrap()).collect()
         }
     }
 
@@ -863,8 +869,16 @@ mod tests {
         let points = &doc.find("Points").unwrap().children[0];
         assert_eq!(points.numbers(), flat(&positions));
         assert_eq!(doc.array("PointData", "radius").unwrap().numbers(), radii);
-        assert_eq!(doc.array("PointData", "velocity").unwrap().numbers(), flat(&velocities));
-        assert_eq!(doc.array("PointData", "velocity").unwrap().attr("NumberOfComponents"), Some("3"));
+        assert_eq!(
+            doc.array("PointData", "velocity").unwrap().numbers(),
+            flat(&velocities)
+        );
+        assert_eq!(
+            doc.array("PointData", "velocity")
+                .unwrap()
+                .attr("NumberOfComponents"),
+            Some("3")
+        );
         assert!(doc.array("PointData", "angular_velocity").is_none());
         let material = doc.array("PointData", "material").unwrap();
         assert_eq!(material.attr("type"), Some("Int32"));
@@ -881,12 +895,33 @@ mod tests {
         let dir = scratch("ids");
         let positions = [DVec3::ZERO; 3];
         let path = dir.join("p.vtu");
-        write_particles(&path, &ParticleFrame { positions: &positions, ..Default::default() }).unwrap();
-        assert_eq!(read(&path).array("PointData", "id").unwrap().numbers(), vec![0.0, 1.0, 2.0]);
+        write_particles(
+            &path,
+            &ParticleFrame {
+                positions: &positions,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            read(&path).array("PointData", "id").unwrap().numbers(),
+            vec![0.0, 1.0, 2.0]
+        );
 
-        let bad = ParticleFrame { positions: &positions, radii: &[1.0], ..Default::default() };
-        assert!(matches!(write_particles(&path, &bad), Err(OutputError::Invalid(_))));
-        let huge = ParticleFrame { positions: &positions, materials: &[0, 1, u32::MAX], ..Default::default() };
+        let bad = ParticleFrame {
+            positions: &positions,
+            radii: &[1.0],
+            ..Default::default()
+        };
+        assert!(matches!(
+            write_particles(&path, &bad),
+            Err(OutputError::Invalid(_))
+        ));
+        let huge = ParticleFrame {
+            positions: &positions,
+            materials: &[0, 1, u32::MAX],
+            ..Default::default()
+        };
         assert!(write_particles(&path, &huge).is_err());
     }
 
@@ -914,7 +949,10 @@ mod tests {
         write_bonds(&path, &frame).unwrap();
         let doc = read(&path);
         assert_eq!(piece_counts(&doc), (3, 2));
-        assert_eq!(doc.array("Cells", "connectivity").unwrap().numbers(), vec![0.0, 1.0, 1.0, 2.0]);
+        assert_eq!(
+            doc.array("Cells", "connectivity").unwrap().numbers(),
+            vec![0.0, 1.0, 1.0, 2.0]
+        );
         assert_eq!(doc.array("Cells", "offsets").unwrap().numbers(), vec![2.0, 4.0]);
         assert_eq!(doc.array("Cells", "types").unwrap().numbers(), vec![3.0, 3.0]);
         assert_eq!(doc.array("CellData", "intact").unwrap().numbers(), vec![1.0, 0.0]);
@@ -922,7 +960,11 @@ mod tests {
         assert!(doc.array("CellData", "model").is_none());
         assert_eq!(doc.array("CellData", "force").unwrap().numbers(), vec![12.5, 0.0]);
 
-        let dangling = BondFrame { positions: &positions, pairs: &[(0, 3)], ..Default::default() };
+        let dangling = BondFrame {
+            positions: &positions,
+            pairs: &[(0, 3)],
+            ..Default::default()
+        };
         assert!(write_bonds(&path, &dangling).is_err());
     }
 
@@ -930,9 +972,31 @@ mod tests {
     fn walls_have_expected_geometry() {
         let dir = scratch("walls");
         let walls = [
-            Wall { id: 0, shape: WallShape::Square { center: DVec3::ZERO, normal: DVec3::Z * 2.0, half_size: 0.5 } },
-            Wall { id: 1, shape: WallShape::Disk { center: DVec3::Z, normal: -DVec3::Z, radius: 2.0 } },
-            Wall { id: 5, shape: WallShape::Cylinder { base: DVec3::ZERO, axis: DVec3::Z, radius: 1.0, height: 3.0 } },
+            Wall {
+                id: 0,
+                shape: WallShape::Square {
+                    center: DVec3::ZERO,
+                    normal: DVec3::Z * 2.0,
+                    half_size: 0.5,
+                },
+            },
+            Wall {
+                id: 1,
+                shape: WallShape::Disk {
+                    center: DVec3::Z,
+                    normal: -DVec3::Z,
+                    radius: 2.0,
+                },
+            },
+            Wall {
+                id: 5,
+                shape: WallShape::Cylinder {
+                    base: DVec3::ZERO,
+                    axis: DVec3::Z,
+                    radius: 1.0,
+                    height: 3.0,
+                },
+            },
         ];
         let path = dir.join("w.vtu");
         write_walls(&path, &walls, 8).unwrap();
@@ -960,14 +1024,26 @@ mod tests {
         let centre = (quad[0] + quad[1] + quad[2] + quad[3]) / 4.0;
         assert!(normal.dot(DVec3::new(centre.x, centre.y, 0.0)) > 0.0);
 
-        let flat = [Wall { id: 0, shape: WallShape::Disk { center: DVec3::ZERO, normal: DVec3::ZERO, radius: 1.0 } }];
+        let flat = [Wall {
+            id: 0,
+            shape: WallShape::Disk {
+                center: DVec3::ZERO,
+                normal: DVec3::ZERO,
+                radius: 1.0,
+            },
+        }];
         assert!(write_walls(&path, &flat, 8).is_err());
         assert!(write_walls(&path, &walls, 2).is_err());
     }
 
     #[test]
     fn plane_basis_is_right_handed_and_orthonormal() {
-        for n in [DVec3::X, DVec3::Y, -DVec3::Z, DVec3::new(1.0, 2.0, -3.0).normalize()] {
+        for n in [
+            DVec3::X,
+            DVec3::Y,
+            -DVec3::Z,
+            DVec3::new(1.0, 2.0, -3.0).normalize(),
+        ] {
             let (u, v) = plane_basis(n);
             assert!(u.dot(n).abs() < 1e-15 && v.dot(n).abs() < 1e-15 && u.dot(v).abs() < 1e-15);
             assert!((u.length() - 1.0).abs() < 1e-15 && (v.length() - 1.0).abs() < 1e-15);
@@ -980,9 +1056,23 @@ mod tests {
         let dir = scratch("series");
         let mut series = VtkSeries::new(dir.join("frames"), "run").unwrap();
         let positions = [DVec3::ZERO, DVec3::X];
-        let particles = ParticleFrame { positions: &positions, ..Default::default() };
-        let bonds = BondFrame { positions: &positions, pairs: &[(0, 1)], ..Default::default() };
-        let walls = [Wall { id: 0, shape: WallShape::Square { center: DVec3::ZERO, normal: DVec3::Y, half_size: 1.0 } }];
+        let particles = ParticleFrame {
+            positions: &positions,
+            ..Default::default()
+        };
+        let bonds = BondFrame {
+            positions: &positions,
+            pairs: &[(0, 1)],
+            ..Default::default()
+        };
+        let walls = [Wall {
+            id: 0,
+            shape: WallShape::Square {
+                center: DVec3::ZERO,
+                normal: DVec3::Y,
+                half_size: 1.0,
+            },
+        }];
         let first = series.write_frame(0.0, &particles, Some(&bonds), &walls).unwrap();
         assert_eq!(first.len(), 3);
         assert!(first.iter().all(|f| f.exists()));
@@ -994,7 +1084,13 @@ mod tests {
         assert_eq!(sets.len(), 4);
         let summary: Vec<(f64, &str, &str)> = sets
             .iter()
-            .map(|s| (s.attr("timestep").unwrap().parse().unwrap(), s.attr("part").unwrap(), s.attr("file").unwrap()))
+            .map(|s| {
+                (
+                    s.attr("timestep").unwrap().parse().unwrap(),
+                    s.attr("part").unwrap(),
+                    s.attr("file").unwrap(),
+                )
+            })
             .collect();
         assert_eq!(summary[0], (0.0, "0", "run_particles_000000.vtu"));
         assert_eq!(summary[1], (0.0, "1", "run_bonds_000000.vtu"));
@@ -1008,7 +1104,8 @@ mod tests {
     fn pvd_escapes_names_and_keeps_outside_paths() {
         let dir = scratch("pvd");
         let mut pvd = PvdSeries::new(dir.join("a.pvd"));
-        pvd.add_frame(1.0, &[dir.join("x&y.vtu"), PathBuf::from("/elsewhere/z.vtu")]).unwrap();
+        pvd.add_frame(1.0, &[dir.join("x&y.vtu"), PathBuf::from("/elsewhere/z.vtu")])
+            .unwrap();
         let doc = read(pvd.path());
         let sets = &doc.find("Collection").unwrap().children;
         assert_eq!(sets[0].attr("file"), Some("x&y.vtu"));

@@ -28,6 +28,8 @@ pub enum BondLaw {
     /// stress drops to σ·w·U (U uniform in (0,1), counter-based); breaks at ε ≥ ε_break.
     Microcracking {
         yield_stress: f64,
+        /// Compressive yield as a multiple c of Y (1 = symmetric, as physics.md §3 states it).
+        compression_ratio: f64,
         shear_yield_stress: f64,
         weakening: f64,
         breakage_strain: f64,
@@ -39,7 +41,8 @@ pub struct BondModel {
     pub youngs: f64,
     pub poisson: f64,
     pub law: BondLaw,
-    /// Viscous bond damping coefficient (0 = off): force −c·(stiffness-weighted) relative velocity.
+    /// Viscous bond damping ratio ζ (dimensionless, 0 = off): a dashpot 2ζ√(m* k) beside each
+    /// bond spring (model/bond_damping.rs).
     pub damping: f64,
 }
 
@@ -74,6 +77,8 @@ impl FailureMode {
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BreakRecord {
+    /// Time and completed steps of the positions at which the bond was found failed (the start of
+    /// the step whose bond pass broke it) [s].
     pub time: f64,
     pub step: u64,
     pub bond: u32,
@@ -107,6 +112,9 @@ pub struct Bonds {
     pub plastic_strain: Vec<f64>,
     /// Micro-crack events so far: the counter of the random stream of this bond.
     pub events: Vec<u32>,
+    /// False until the bond's first step, which takes no spring increment: the velocities it sees
+    /// moved the particles before the bond existed.
+    pub evaluated: Vec<bool>,
     /// Results of the last force pass: force on particle a (b gets the opposite) and torques.
     pub force_on_a: Vec<DVec3>,
     pub torque_on_a: Vec<DVec3>,
@@ -146,6 +154,7 @@ impl Bonds {
         self.bending.push(DVec3::ZERO);
         self.plastic_strain.push(0.0);
         self.events.push(0);
+        self.evaluated.push(false);
         self.force_on_a.push(DVec3::ZERO);
         self.torque_on_a.push(DVec3::ZERO);
         self.torque_on_b.push(DVec3::ZERO);

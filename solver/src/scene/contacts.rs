@@ -77,4 +77,8 @@ pub struct Contacts {
     pub valid: bool,
     /// Number of list builds so far (reported by benchmarks).
     pub builds: u64,
+    /// Largest overlap of any contact since the last health check, as a fraction of the smaller
+    /// radius of the pair (of the particle's radius at a wall). Kept because an overlap that
+    /// launches particles is gone by the time the check sees them fly: the check names it.
+    pub peak_overlap: f64,
 }

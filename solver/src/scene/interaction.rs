@@ -42,13 +42,18 @@ pub struct PairConstants {
     pub beta: f64,
     pub mu_s: f64,
     pub mu_r: f64,
+    /// √(S_t/S_n) = √(4G*/E*): turns the normal damping coefficient into the tangential one.
+    pub tangential_ratio: f64,
 }
 
 impl PairConstants {
     pub fn new(a: &Material, b: &Material, inter: &Interaction) -> Self {
+        let e_star = 1.0 / (a.normal_compliance() + b.normal_compliance());
+        let g_star = 1.0 / (a.shear_compliance() + b.shear_compliance());
         PairConstants {
-            e_star: 1.0 / (a.normal_compliance() + b.normal_compliance()),
-            g_star: 1.0 / (a.shear_compliance() + b.shear_compliance()),
+            e_star,
+            g_star,
+            tangential_ratio: (4.0 * g_star / e_star).sqrt(),
             beta: damping_ratio_for_restitution(inter.restitution),
             mu_s: inter.sliding_friction,
             mu_r: inter.rolling_friction,

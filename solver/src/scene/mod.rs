@@ -5,6 +5,7 @@ pub mod contacts;
 pub mod ids;
 pub mod interaction;
 pub mod material;
+mod memory;
 pub mod options;
 pub mod particles;
 pub mod walls;
@@ -168,6 +169,16 @@ impl Scene {
     /// Checks that every pair of materials that can touch has an interaction.
     pub fn validate(&self) -> Result<(), SolverError> {
         self.dt()?;
+        // Settings written directly into the scene: a NaN here would not stop the run but make it
+        // silently wrong (a NaN skin, for one, never triggers a list rebuild).
+        check_finite_vec("gravity", self.options.gravity)?;
+        crate::error::non_negative("local_damping", self.options.local_damping)?;
+        if let Some(s) = self.options.skin {
+            crate::error::non_negative("skin", s)?;
+        }
+        for w in &self.walls {
+            check_finite_vec("wall velocity", w.velocity)?;
+        }
         let n = self.materials.len();
         let mut used = vec![false; n];
         for m in &self.particles.material {

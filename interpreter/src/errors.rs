@@ -1,0 +1,127 @@
+//! Errors as scripts and users see them.
+//!
+//! Bindings raise errors without a position: Rhai stamps the position of the call that failed onto
+//! them, so every message reaches the user with its script line. [`describe`] turns Rhai's nested
+//! error (an error inside a library function inside the user's script) into one message plus one
+//! `at FILE line N` per call level.
+
+use rhai::{EvalAltResult, Position};
+use std::any::Any;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+pub type ScriptResult<T> = Result<T, Box<EvalAltResult>>;
+
+/// A runtime error whose position Rhai fills in at the failing call.
+pub fn script_error(message: impl Into<String>) -> Box<EvalAltResult> {
+    EvalAltResult::ErrorRuntime(message.into().into(), Position::NONE).into()
+}
+
+/// Maps any library error (solver, agglomerate, output, plot) to a script error, unchanged in text:
+/// library messages already name the key and the value.
+pub trait OrScript<T> {
+    fn or_script(self) -> ScriptResult<T>;
+}
+
+impl<T, E: std::fmt::Display> OrScript<T> for Result<T, E> {
+    fn or_script(self) -> ScriptResult<T> {
+        self.map_err(|e| script_error(e.to_string()))
+    }
+}
+
+/// Runs a library call and turns a panic inside it into a script error too, so that no panic ever
+/// ends a user's session: the error carries the line of the call like any other.
+pub fn guarded<T>(call: impl FnOnce() -> ScriptResult<T>) -> ScriptResult<T> {
+    catch_unwind(AssertUnwindSafe(call)).unwrap_or_else(|payload| {
+        Err(script_error(format!(
+            "internal error: {} (this is a bug, please report it with the script)",
+            panic_message(payload.as_ref())
+        )))
+    })
+}
+
+/// The text of a panic payload (`panic!` gives a `&str` or a `String`).
+pub fn panic_message(payload: &(dyn Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_string()
+    }
+}
+
+/// One message for the user (without an `error:` prefix): the innermost error first, then where it happened, innermost call
+/// level first, each as `at SOURCE line N, position M`. `script` names the main script.
+pub fn describe(err: &EvalAltResult, script: &str) -> String {
+    // Outermost first: (function name, source of that function, position of the call).
+    let mut calls: Vec<(&str, &str, Position)> = Vec::new();
+    let mut inner = err;
+    loop {
+        match inner {
+            EvalAltResult::ErrorInFunctionCall(name, source, next, pos) => {
+                calls.push((name.as_str(), source.as_str(), *pos));
+                inner = next;
+            }
+            EvalAltResult::ErrorInModule(name, next, pos) => {
+                calls.push((name.as_str(), name.as_str(), *pos));
+                inner = next;
+            }
+            _ => break,
+        }
+    }
+    let mut text = message(inner);
+    let source_of = |k: usize| -> &str {
+        match k.checked_sub(1).map(|k| calls[k].1) {
+            Some(s) if !s.is_empty() => s,
+            _ => script,
+        }
+    };
+    let mut locate = |pos: Position, source: &str, within: Option<&str>| {
+        if let (Some(line), column) = (pos.line(), pos.position()) {
+            text.push_str(&format!("\n  at {} line {line}", display_source(source)));
+            if let Some(column) = column {
+                text.push_str(&format!(", position {column}"));
+            }
+            if let Some(f) = within {
+                text.push_str(&format!(" (in {})", function_label(f)));
+            }
+        }
+    };
+    let innermost = calls.last().map(|c| c.0);
+    locate(inner.position(), source_of(calls.len()), innermost);
+    for k in (0..calls.len()).rev() {
+        let within = k.checked_sub(1).map(|j| calls[j].0);
+        locate(calls[k].2, source_of(k), within);
+    }
+    text
+}
+
+/// The error text without Rhai's position suffix and without the generic "Runtime error:" prefix
+/// that every binding error would otherwise carry.
+fn message(err: &EvalAltResult) -> String {
+    let text = err.to_string();
+    let suffix = format!(" ({})", err.position());
+    let text = match text.strip_suffix(&suffix) {
+        Some(bare) if !err.position().is_none() => bare,
+        _ => &text,
+    };
+    text.strip_prefix("Runtime error: ").unwrap_or(text).to_string()
+}
+
+/// Library modules are reported by file name: the full path adds nothing a user can act on.
+fn display_source(source: &str) -> String {
+    let path = std::path::Path::new(source);
+    match (path.file_name(), path.extension()) {
+        (Some(name), Some(_)) => name.to_string_lossy().into_owned(),
+        (Some(name), None) => format!("{}.rhai", name.to_string_lossy()),
+        _ => source.to_string(),
+    }
+}
+
+fn function_label(name: &str) -> String {
+    if name.starts_with("anon$") {
+        "a closure".to_string()
+    } else {
+        format!("function '{name}'")
+    }
+}

@@ -1,0 +1,103 @@
+// Twin of solver/src/model/hertz_mindlin.rs (physics.md §2), in f32. Same structs, fields and
+// steps; `attractive` is a u32 (0 = the total normal force may not pull).
+
+struct PairConstants {
+    e_star: f32,
+    g_star: f32,
+    beta: f32,
+    mu_s: f32,
+    mu_r: f32,
+    tangential_ratio: f32,
+}
+
+struct ContactInput {
+    n: vec3<f32>,
+    overlap: f32,
+    arm_i: f32,
+    arm_j: f32,
+    v_rel: vec3<f32>,
+    omega_rel: vec3<f32>,
+    r_star: f32,
+    m_star: f32,
+    // I_i, I_j; a wall passes F32_MAX for its infinite inertia (WGSL has no infinity literal)
+    inertia: vec2<f32>,
+}
+
+struct ContactOutput {
+    force_on_j: vec3<f32>,
+    torque_on_i: vec3<f32>,
+    torque_on_j: vec3<f32>,
+    tangential: vec3<f32>,
+}
+
+fn contact_velocity(v_i: vec3<f32>, w_i: vec3<f32>, arm_i: f32, v_j: vec3<f32>, w_j: vec3<f32>, arm_j: f32, n: vec3<f32>) -> vec3<f32> {
+    return (v_j + cross(w_j, -arm_j * n)) - (v_i + cross(w_i, arm_i * n));
+}
+
+fn hertz_mindlin(c: PairConstants, inp: ContactInput, xi: vec3<f32>, dt: f32, attractive: u32) -> ContactOutput {
+    let n = inp.n;
+    let delta = inp.overlap;
+    let a = sqrt(inp.r_star * delta);
+    let s_n = 2.0 * c.e_star * a;
+    let s_t = 8.0 * c.g_star * a;
+
+    // F = (4/3)E*√R* δ^{3/2} written as (2/3)·S_n·δ; γ_t = γ_n √(S_t/S_n).
+    let f_el = 2.0 / 3.0 * s_n * delta;
+    let v_n = dot(inp.v_rel, n);
+    let gamma_n = DAMPING_PREFACTOR * (-c.beta) * sqrt(s_n * inp.m_star);
+    let gamma_t = gamma_n * c.tangential_ratio;
+    var f_n = f_el - gamma_n * v_n;
+    if attractive == 0u {
+        f_n = max(f_n, 0.0);
+    }
+    let f_n_plus = max(f_n, 0.0);
+
+    // Rotate the spring into the current tangent plane keeping its length, then add this step.
+    let v_t = inp.v_rel - v_n * n;
+    let xi_len2 = dot(xi, xi);
+    var xi_t = xi - dot(xi, n) * n;
+    let proj_len2 = dot(xi_t, xi_t);
+    if proj_len2 > 0.0 {
+        xi_t *= sqrt(xi_len2 / proj_len2);
+    }
+    xi_t += v_t * dt;
+    var f_t = -s_t * xi_t - gamma_t * v_t;
+    // Coulomb limit on the total trial force against the compressive normal force.
+    let limit = c.mu_s * f_n_plus;
+    let f_t_len2 = dot(f_t, f_t);
+    if f_t_len2 > limit * limit {
+        if f_t_len2 > 0.0 {
+            f_t *= limit / sqrt(f_t_len2);
+        } else {
+            f_t = vec3<f32>(0.0);
+        }
+        if s_t > 0.0 {
+            xi_t = -f_t / s_t;
+        } else {
+            xi_t = vec3<f32>(0.0);
+        }
+    }
+
+    var out: ContactOutput;
+    out.force_on_j = f_n * n + f_t;
+    out.torque_on_i = cross(inp.arm_i * n, -f_t);
+    out.torque_on_j = cross(-inp.arm_j * n, f_t);
+
+    // Rolling resistance, capped so it stops (never reverses) the rolling within this step.
+    if c.mu_r > 0.0 {
+        let w = inp.omega_rel - dot(inp.omega_rel, n) * n;
+        let w_len = length(w);
+        if w_len > 0.0 {
+            var m = c.mu_r * inp.r_star * f_el;
+            let inv_inertia = 1.0 / inp.inertia.x + 1.0 / inp.inertia.y;
+            if inv_inertia > 0.0 {
+                m = min(m, w_len / (dt * inv_inertia));
+            }
+            let m_r = -m * w / w_len;
+            out.torque_on_i += m_r;
+            out.torque_on_j -= m_r;
+        }
+    }
+    out.tangential = xi_t;
+    return out;
+}

@@ -1,0 +1,210 @@
+//! Host mirrors of the structs in shaders/layout.wgsl and shaders/model/*.wgsl, byte for byte.
+//! WGSL aligns a vec4 to 16 bytes, so every vec4 field sits at a multiple of 16 and each struct
+//! is padded to its alignment; the test at the end checks every field offset against naga's own
+//! layout of the WGSL text.
+
+use bytemuck::{Pod, Zeroable};
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Particle {
+    pub radius: f32,
+    pub mass: f32,
+    pub inertia: f32,
+    pub material: u32,
+    pub scene: u32,
+    pub fixed: u32,
+}
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct SceneParams {
+    pub gravity: [f32; 4],
+    pub domain_lo: [f32; 4],
+    pub domain_hi: [f32; 4],
+    pub particle_base: u32,
+    pub particle_count: u32,
+    pub wall_base: u32,
+    pub wall_count: u32,
+    pub material_base: u32,
+    pub material_count: u32,
+    pub pair_base: u32,
+    pub bond_base: u32,
+    pub bond_count: u32,
+    pub local_damping: f32,
+    pub attractive: u32,
+    pub bonded_contact: u32,
+    pub quantum: f32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
+}
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct SceneStatus {
+    pub started: u32,
+    pub steps: u32,
+    pub halted: u32,
+    pub pad: u32,
+}
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Control {
+    pub paused: u32,
+    pub building: u32,
+    pub pairs: u32,
+    pub capacity: u32,
+    pub needed: u32,
+    pub builds: u32,
+    pub particles: u32,
+    pub bucket_mask: u32,
+    pub gated_a: u32,
+    pub gated_b: u32,
+    pub gated_end: u32,
+    pub templates: u32,
+}
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Wall {
+    pub point_grid: [i32; 4],
+    pub point_off: [f32; 4],
+    pub normal: [f32; 4],
+    pub velocity: [f32; 4],
+    pub travel_grid: [i32; 4],
+    pub travel_off: [f32; 4],
+    pub force: [f32; 4],
+    pub moment: [f32; 4],
+    pub kind: u32,
+    pub motion: u32,
+    pub material: u32,
+    pub scene: u32,
+    pub servo_target: f32,
+    pub servo_gain: f32,
+    pub servo_max_speed: f32,
+    pub slot_base: u32,
+    pub partial_base: u32,
+    pub partial_count: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+}
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ReduceBlock {
+    pub wall: u32,
+    pub start: u32,
+    pub end: u32,
+    pub out: u32,
+}
+
+/// f32 twin of scene::PairConstants (shaders/model/hertz_mindlin.wgsl).
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct PairConstants {
+    pub e_star: f32,
+    pub g_star: f32,
+    pub beta: f32,
+    pub mu_s: f32,
+    pub mu_r: f32,
+    pub tangential_ratio: f32,
+}
+
+impl From<&crate::scene::PairConstants> for PairConstants {
+    fn from(c: &crate::scene::PairConstants) -> Self {
+        PairConstants {
+            e_star: c.e_star as f32,
+            g_star: c.g_star as f32,
+            beta: c.beta as f32,
+            mu_s: c.mu_s as f32,
+            mu_r: c.mu_r as f32,
+            tangential_ratio: c.tangential_ratio as f32,
+        }
+    }
+}
+
+/// A vec4 from a 3-vector and a fourth component.
+pub fn vec4(v: glam::DVec3, w: f32) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, w]
+}
+
+/// A local position as whole quanta `h` plus an f32 offset (shaders/layout.wgsl, GridPoint).
+pub fn to_grid(x: glam::DVec3, h: f64) -> ([i32; 4], [f32; 4]) {
+    let q = (x / h).round();
+    let off = (x - q * h).as_vec3();
+    ([q.x as i32, q.y as i32, q.z as i32, 0], [off.x, off.y, off.z, 0.0])
+}
+
+/// The f64 value of a grid point.
+pub fn from_grid(grid: [i32; 4], off: [f32; 4], h: f64) -> glam::DVec3 {
+    glam::DVec3::new(grid[0] as f64, grid[1] as f64, grid[2] as f64) * h + xyz(off)
+}
+
+/// The xyz of a vec4 in f64.
+pub fn xyz(v: [f32; 4]) -> glam::DVec3 {
+    glam::DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::gpu::shader;
+    use std::mem::{offset_of, size_of};
+    use wgpu::naga;
+
+    macro_rules! fields {
+        ($t:ty { $($f:ident),* $(,)? }) => {
+            (stringify!($t), size_of::<$t>(), vec![$((stringify!($f), offset_of!($t, $f))),*])
+        };
+    }
+
+    /// Every host struct with its WGSL twin: name, size and field offsets.
+    pub(crate) fn host_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+        vec![
+            fields!(Particle { radius, mass, inertia, material, scene, fixed }),
+            fields!(SceneParams {
+                gravity, domain_lo, domain_hi, particle_base, particle_count, wall_base, wall_count,
+                material_base, material_count, pair_base, bond_base, bond_count, local_damping,
+                attractive, bonded_contact, quantum, pad0, pad1, pad2
+            }),
+            fields!(SceneStatus { started, steps, halted, pad }),
+            fields!(Control {
+                paused, building, pairs, capacity, needed, builds, particles, bucket_mask, gated_a,
+                gated_b, gated_end, templates
+            }),
+            fields!(Wall {
+                point_grid, point_off, normal, velocity, travel_grid, travel_off, force, moment, kind,
+                motion, material, scene, servo_target, servo_gain, servo_max_speed, slot_base,
+                partial_base, partial_count, pad0, pad1
+            }),
+            fields!(ReduceBlock { wall, start, end, out }),
+            fields!(PairConstants { e_star, g_star, beta, mu_s, mu_r, tangential_ratio }),
+        ]
+    }
+
+    #[test]
+    fn host_structs_match_wgsl_layout() {
+        let source = shader::library();
+        let module = naga::front::wgsl::parse_str(&source).expect("library parses");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).expect("layout");
+        for (name, size, fields) in host_layouts() {
+            let (handle, ty) = module
+                .types
+                .iter()
+                .find(|(_, t)| t.name.as_deref() == Some(name))
+                .unwrap_or_else(|| panic!("struct {name} missing from WGSL"));
+            let naga::TypeInner::Struct { members, span } = &ty.inner else {
+                panic!("{name} is not a struct")
+            };
+            // An array stride is the size rounded up to the alignment: that is what Rust's size is.
+            let stride = layouter[handle].to_stride() as usize;
+            assert_eq!(size, stride, "{name}: Rust size {size} vs WGSL stride {stride} (span {span})");
+            let wgsl: Vec<(&str, usize)> =
+                members.iter().map(|m| (m.name.as_deref().unwrap_or(""), m.offset as usize)).collect();
+            assert_eq!(fields, wgsl, "{name}: field names and offsets differ");
+        }
+    }
+}

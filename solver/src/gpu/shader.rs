@@ -1,0 +1,114 @@
+//! WGSL sources and how they are put together. A module is the generated prelude (constants that
+//! Rust owns, so no number is typed twice), the shared layout, every model function, then one pass.
+
+use crate::model::DAMPING_PREFACTOR;
+
+/// Threads per workgroup of every kernel.
+pub const WORKGROUP: u32 = 64;
+/// Elements one workgroup of the prefix scan handles (each thread scans a run of four).
+pub const SCAN_BLOCK: u32 = WORKGROUP * 4;
+/// Wall slots one workgroup sums in the first level of the wall reduction.
+pub const REDUCE_CHUNK: u32 = WORKGROUP * 8;
+/// Workgroups per dispatch dimension that every WebGPU device allows; larger counts use a second
+/// dimension and the kernels linearise the index.
+pub const MAX_GROUPS_X: u32 = 65_535;
+/// An index that names nothing.
+pub const NONE: u32 = u32::MAX;
+
+/// Health flags raised by the integration pass (the host turns them into health.rs messages).
+pub const TROUBLE_NAN: u32 = 1;
+pub const TROUBLE_SPEED: u32 = 2;
+pub const TROUBLE_DOMAIN: u32 = 4;
+
+/// Indirect-dispatch slots the device writes: the per-step contact pass and the pair-sized
+/// kernels of a list build.
+pub const ARGS_PAIRS_STEP: u32 = 0;
+pub const ARGS_PAIRS_BUILD: u32 = 1;
+
+/// Wall kinds and motions in `GpuWall`.
+pub const WALL_PLATE: u32 = 0;
+pub const WALL_CYLINDER: u32 = 1;
+pub const MOTION_PRESCRIBED: u32 = 0;
+pub const MOTION_SERVO: u32 = 1;
+
+/// Model functions (shaders/model/<stem>.wgsl, twins of solver/src/model/<stem>.rs).
+pub const MODELS: &[(&str, &str)] = &[
+    ("hertz_mindlin", include_str!("../../../shaders/model/hertz_mindlin.wgsl")),
+    ("wall_contact", include_str!("../../../shaders/model/wall_contact.wgsl")),
+];
+
+/// Structs shared by the passes (twin of layout.rs).
+pub const LAYOUT: &str = include_str!("../../../shaders/layout.wgsl");
+
+/// Passes: entry points and their bindings.
+pub const PASSES: &[(&str, &str)] = &[
+    ("neighbours", include_str!("../../../shaders/pass/neighbours.wgsl")),
+    ("scan", include_str!("../../../shaders/pass/scan.wgsl")),
+    ("contact", include_str!("../../../shaders/pass/contact.wgsl")),
+    ("wall", include_str!("../../../shaders/pass/wall.wgsl")),
+    ("integrate", include_str!("../../../shaders/pass/integrate.wgsl")),
+    ("wall_sum", include_str!("../../../shaders/pass/wall_sum.wgsl")),
+    ("step_end", include_str!("../../../shaders/pass/step_end.wgsl")),
+];
+
+/// The WGSL text of the constants above.
+pub fn prelude() -> String {
+    let u = |name: &str, v: u32| format!("const {name}: u32 = {v}u;\n");
+    let f = |name: &str, v: f32| format!("const {name}: f32 = {v:?};\n");
+    let mut s = String::from("// Generated from solver/src/gpu/shader.rs: do not edit.\n");
+    s += &u("WG", WORKGROUP);
+    s += &u("SCAN_BLOCK", SCAN_BLOCK);
+    s += &u("REDUCE_CHUNK", REDUCE_CHUNK);
+    s += &u("MAX_GROUPS_X", MAX_GROUPS_X);
+    s += &u("NONE", NONE);
+    s += &u("TROUBLE_NAN", TROUBLE_NAN);
+    s += &u("TROUBLE_SPEED", TROUBLE_SPEED);
+    s += &u("TROUBLE_DOMAIN", TROUBLE_DOMAIN);
+    s += &u("ARGS_PAIRS_STEP", ARGS_PAIRS_STEP);
+    s += &u("ARGS_PAIRS_BUILD", ARGS_PAIRS_BUILD);
+    s += &u("WALL_PLATE", WALL_PLATE);
+    s += &u("WALL_CYLINDER", WALL_CYLINDER);
+    s += &u("MOTION_PRESCRIBED", MOTION_PRESCRIBED);
+    s += &u("MOTION_SERVO", MOTION_SERVO);
+    s += &f("DAMPING_PREFACTOR", DAMPING_PREFACTOR as f32);
+    s += &f("F32_MAX", f32::MAX);
+    s
+}
+
+/// Prelude, layout and all models: what every module starts with.
+pub fn library() -> String {
+    let mut s = prelude();
+    s += LAYOUT;
+    for (_, src) in MODELS {
+        s += src;
+    }
+    s
+}
+
+/// The complete module of one pass.
+pub fn pass_module(pass: &str) -> Option<String> {
+    PASSES.iter().find(|(name, _)| *name == pass).map(|(_, src)| library() + src)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wgpu::naga;
+
+    fn validate(name: &str, source: &str) -> (naga::Module, naga::valid::ModuleInfo) {
+        let module = naga::front::wgsl::parse_str(source)
+            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        (module, info)
+    }
+
+    #[test]
+    fn every_module_validates_without_an_adapter() {
+        validate("library", &library());
+        for (name, _) in PASSES {
+            validate(name, &pass_module(name).unwrap());
+        }
+    }
+}

@@ -1,0 +1,184 @@
+//! The elastic bond law (physics.md §3, model 1): linear in all four modes, brittle failure when
+//! σ = F_n,tension/A + |M_bend|(d_b/2)/I reaches σ_max or τ = |F_t|/A + |M_tor|(d_b/2)/J reaches τ_max.
+
+use super::bond_frame::{BondConstants, BondLoads, BondSection, Failure, LawResult, Trial};
+use crate::scene::FailureMode;
+
+/// The four stress terms of the breakage criteria [Pa]. Compression does not count towards σ.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct BondStresses {
+    /// max(F_n, 0)/A
+    pub tension: f64,
+    /// |M_bend|(d_b/2)/I
+    pub bending: f64,
+    /// |F_t|/A
+    pub shear: f64,
+    /// |M_tor|(d_b/2)/J
+    pub torsion: f64,
+}
+
+impl BondStresses {
+    pub fn new(loads: &BondLoads, s: &BondSection) -> Self {
+        let r = 0.5 * s.diameter;
+        BondStresses {
+            tension: loads.f_n.max(0.0) / s.area,
+            bending: loads.m_bend.length() * r / s.inertia,
+            shear: loads.f_t.length() / s.area,
+            torsion: loads.m_tor.length() * r / s.polar,
+        }
+    }
+
+    /// σ
+    pub fn normal(&self) -> f64 {
+        self.tension + self.bending
+    }
+
+    /// τ
+    pub fn tangential(&self) -> f64 {
+        self.shear + self.torsion
+    }
+}
+
+/// One step of an elastic bond with strengths σ_max (`tensile_strength`) and τ_max
+/// (`shear_strength`). When both criteria are met the one passed by the larger ratio is the failure;
+/// the mode is the larger of its two terms (tension or bending for σ, shear or torsion for τ).
+pub fn bond_elastic(tensile_strength: f64, shear_strength: f64, t: &Trial, c: &BondConstants) -> LawResult {
+    let ok = LawResult::intact(t.strain, 0.0, &t.springs, c);
+    let s = BondStresses::new(&ok.loads, &c.section);
+    let ratio_sigma = s.normal() / tensile_strength;
+    let ratio_tau = s.tangential() / shear_strength;
+    if ratio_sigma < 1.0 && ratio_tau < 1.0 {
+        return ok;
+    }
+    let failure = if ratio_sigma >= ratio_tau {
+        let mode = if s.tension >= s.bending {
+            FailureMode::Tension
+        } else {
+            FailureMode::Bending
+        };
+        Failure {
+            mode,
+            ratio: ratio_sigma,
+        }
+    } else {
+        let mode = if s.shear >= s.torsion {
+            FailureMode::Shear
+        } else {
+            FailureMode::Torsion
+        };
+        Failure {
+            mode,
+            ratio: ratio_tau,
+        }
+    };
+    LawResult::failed(failure, 0.0, &t.springs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::bond_frame::BondSprings;
+    use glam::DVec3;
+
+    const SIGMA_MAX: f64 = 5e6;
+    const TAU_MAX: f64 = 3e6;
+
+    fn constants() -> BondConstants {
+        BondConstants::new(1e9, 1e9 / 2.6, 2e-3, 2e-3)
+    }
+
+    fn run(strain: f64, springs: BondSprings) -> LawResult {
+        bond_elastic(
+            SIGMA_MAX,
+            TAU_MAX,
+            &Trial {
+                strain,
+                plastic_strain: 0.0,
+                springs,
+            },
+            &constants(),
+        )
+    }
+
+    #[test]
+    fn loads_are_linear_below_the_strengths() {
+        let c = constants();
+        let springs = BondSprings {
+            shear: DVec3::new(0.0, 1e-7, 0.0),
+            torsion: DVec3::new(1e-4, 0.0, 0.0),
+            bending: DVec3::new(0.0, 0.0, -2e-4),
+        };
+        let r = run(1e-4, springs);
+        assert_eq!(r.failure, None);
+        assert!((r.loads.f_n - c.k_n * 1e-4 * c.length0).abs() < 1e-12 * r.loads.f_n);
+        assert_eq!(r.loads.f_t, c.k_t * springs.shear);
+        assert_eq!(
+            (r.loads.m_tor, r.loads.m_bend),
+            (springs.torsion, springs.bending)
+        );
+    }
+
+    #[test]
+    fn each_mode_fails_at_its_closed_form_load() {
+        let c = constants();
+        let s = c.section;
+        let r = 0.5 * s.diameter;
+        let over = 1.0 + 1e-9;
+        // Tension: F_n = σ_max A.
+        let strain = SIGMA_MAX * s.area / (c.k_n * c.length0);
+        assert_eq!(run(strain / over, BondSprings::default()).failure, None);
+        let f = run(strain * over, BondSprings::default()).failure.unwrap();
+        assert_eq!(f.mode, FailureMode::Tension);
+        assert!((f.ratio - over).abs() < 1e-12);
+        // Compression alone never breaks an elastic bond.
+        assert_eq!(run(-10.0 * strain, BondSprings::default()).failure, None);
+        // Bending: M_b = σ_max I/(d_b/2).
+        let m = SIGMA_MAX * s.inertia / r;
+        let bend = |m: f64| BondSprings {
+            bending: DVec3::new(0.0, m, 0.0),
+            ..Default::default()
+        };
+        assert_eq!(run(0.0, bend(m / over)).failure, None);
+        assert_eq!(
+            run(0.0, bend(m * over)).failure.unwrap().mode,
+            FailureMode::Bending
+        );
+        // Shear: F_t = τ_max A.
+        let xi = TAU_MAX * s.area / c.k_t;
+        let shear = |x: f64| BondSprings {
+            shear: DVec3::new(0.0, 0.0, x),
+            ..Default::default()
+        };
+        assert_eq!(run(0.0, shear(xi / over)).failure, None);
+        assert_eq!(
+            run(0.0, shear(xi * over)).failure.unwrap().mode,
+            FailureMode::Shear
+        );
+        // Torsion: M_t = τ_max J/(d_b/2).
+        let m = TAU_MAX * s.polar / r;
+        let twist = |m: f64| BondSprings {
+            torsion: DVec3::new(m, 0.0, 0.0),
+            ..Default::default()
+        };
+        assert_eq!(run(0.0, twist(m / over)).failure, None);
+        assert_eq!(
+            run(0.0, twist(m * over)).failure.unwrap().mode,
+            FailureMode::Torsion
+        );
+    }
+
+    #[test]
+    fn combined_loads_add_within_each_criterion() {
+        let c = constants();
+        let s = c.section;
+        // 60 % of σ_max from tension and 50 % from bending: σ fails, tension dominates.
+        let strain = 0.6 * SIGMA_MAX * s.area / (c.k_n * c.length0);
+        let springs = BondSprings {
+            bending: DVec3::new(0.0, 0.5 * SIGMA_MAX * s.inertia / (0.5 * s.diameter), 0.0),
+            ..Default::default()
+        };
+        let f = run(strain, springs).failure.unwrap();
+        assert_eq!(f.mode, FailureMode::Tension);
+        assert!((f.ratio - 1.1).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,302 @@
+//! Single-particle compression test (rigs.md "SPT"): one agglomerate rests on a fixed lower plate;
+//! the upper plate moves down at constant speed. Samples: displacement from first contact, plate
+//! force, intact bonds, micro-cracks. Results: breakage force (the peak before the main drop) and
+//! displacement, first-break displacement, energy to breakage, inertia number.
+
+use super::place::{add_agglomerate, AgglomerateMaterials};
+use crate::agglomerate::Agglomerate;
+use crate::error::{non_negative, positive, SolverError};
+use crate::model::timestep;
+use crate::scene::{MaterialId, Scene, WallId, WallShape};
+use glam::DVec3;
+use serde::Serialize;
+
+/// Above this inertia number the test is no longer quasi-static (rigs.md).
+pub const QUASI_STATIC_LIMIT: f64 = 1.0e-3;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct SptConfig {
+    /// Upper plate speed [m/s].
+    pub speed: f64,
+    /// Stop at this plate displacement from first contact [m].
+    pub max_displacement: f64,
+    /// Stop once the force, after its peak and after a bond broke, falls below this fraction of
+    /// the peak (the papers stop below 1 N of ≈ 13 N: 0.08). `None`: run to `max_displacement`.
+    pub stop_fraction: Option<f64>,
+    /// Plate travel between two samples [m].
+    pub sample_spacing: f64,
+    /// Δt as a fraction of the critical time step.
+    pub dt_safety: f64,
+    /// Gap between the upper plate and the agglomerate at the start, as a fraction of D.
+    pub initial_gap: f64,
+    /// Density scaling factor for quasi-static runs (1 = none; must be asked for explicitly).
+    pub density_scale: f64,
+}
+
+impl Default for SptConfig {
+    fn default() -> Self {
+        SptConfig {
+            speed: 0.05,
+            max_displacement: 0.4e-3,
+            stop_fraction: Some(0.08),
+            sample_spacing: 1.0e-6,
+            dt_safety: 0.1,
+            initial_gap: 0.002,
+            density_scale: 1.0,
+        }
+    }
+}
+
+impl SptConfig {
+    pub fn validate(&self) -> Result<(), SolverError> {
+        positive("speed", self.speed)?;
+        positive("max_displacement", self.max_displacement)?;
+        positive("sample_spacing", self.sample_spacing)?;
+        positive("dt_safety", self.dt_safety)?;
+        if self.dt_safety > 1.0 {
+            return Err(SolverError::invalid("dt_safety", self.dt_safety, "must be at most 1"));
+        }
+        non_negative("initial_gap", self.initial_gap)?;
+        positive("density_scale", self.density_scale)?;
+        if let Some(f) = self.stop_fraction {
+            if !(f > 0.0 && f < 1.0) {
+                return Err(SolverError::invalid("stop_fraction", f, "must lie in (0, 1)"));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Serialize)]
+pub struct SptSample {
+    pub time: f64,
+    /// Plate displacement since first contact [m].
+    pub displacement: f64,
+    /// Compressive force on the upper plate [N].
+    pub force: f64,
+    /// Compressive force on the lower plate [N].
+    pub bottom_force: f64,
+    pub intact_bonds: usize,
+    pub microcracks: u64,
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+pub enum StopReason {
+    MaxDisplacement,
+    ForceDrop,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SptResult {
+    pub samples: Vec<SptSample>,
+    pub breakage_force: f64,
+    pub breakage_displacement: f64,
+    /// Displacement at the first broken bond (None if none broke).
+    pub first_break_displacement: Option<f64>,
+    /// ∫F dx up to the breakage displacement [J] (trapezoidal over the samples).
+    pub energy_to_breakage: f64,
+    /// I = γ̇ d √(ρ/p) with γ̇ = v/D, d the mean primary diameter, p = F_break / (πD²/4).
+    pub inertia_number: f64,
+    pub bonds_broken: usize,
+    pub microcracks: u64,
+    pub microcrack_energy: f64,
+    pub steps: u64,
+    pub dt: f64,
+    pub stopped_by: StopReason,
+    pub warnings: Vec<String>,
+}
+
+/// A running SPT: the scene plus what the rig tracks between samples.
+#[derive(Clone, Debug)]
+pub struct SptRun {
+    pub scene: Scene,
+    pub config: SptConfig,
+    pub top: WallId,
+    pub bottom: WallId,
+    pub samples: Vec<SptSample>,
+    /// Steps between samples.
+    pub sample_steps: u64,
+    diameter: f64,
+    primary_diameter: f64,
+    density: f64,
+    initial_bonds: usize,
+    contact_travel: Option<f64>,
+    first_break: Option<f64>,
+    stopped: Option<StopReason>,
+}
+
+impl SptRun {
+    /// Builds the rig around `agg`. `base` holds the materials, interactions and bond models (and
+    /// options such as the seed); the rig adds the agglomerate, both plates and the time step.
+    pub fn new(
+        mut base: Scene,
+        agg: &Agglomerate,
+        materials: &AgglomerateMaterials,
+        plate_material: MaterialId,
+        config: SptConfig,
+    ) -> Result<Self, SolverError> {
+        config.validate()?;
+        if config.density_scale != 1.0 {
+            for m in base.materials.iter_mut() {
+                m.density *= config.density_scale;
+            }
+        }
+        let bottom_z = agg.positions.iter().zip(&agg.radii).map(|(p, r)| p.z - r).fold(f64::INFINITY, f64::min);
+        let top_z = agg.positions.iter().zip(&agg.radii).map(|(p, r)| p.z + r).fold(f64::NEG_INFINITY, f64::max);
+        let range = add_agglomerate(&mut base, agg, DVec3::new(0.0, 0.0, -bottom_z), materials)?;
+        let height = top_z - bottom_z;
+        let bottom = base.add_wall(WallShape::Plate { point: DVec3::ZERO, normal: DVec3::Z, radius: None }, plate_material)?;
+        let top_point = DVec3::new(0.0, 0.0, height + config.initial_gap * agg.diameter);
+        let top = base.add_wall(WallShape::Plate { point: top_point, normal: -DVec3::Z, radius: None }, plate_material)?;
+        base.walls[top.index()].velocity = DVec3::new(0.0, 0.0, -config.speed);
+        let advice = timestep::advise(&base);
+        let dt = config.dt_safety * advice.critical;
+        base.options.dt = Some(dt);
+        let sample_steps = ((config.sample_spacing / (config.speed * dt)).round() as u64).max(1);
+        let n = range.len().max(1) as f64;
+        let primary_diameter = range.clone().map(|i| 2.0 * base.particles.radius[i]).sum::<f64>() / n;
+        let density = base.materials[materials.core.index()].density;
+        Ok(SptRun {
+            initial_bonds: base.bonds.len(),
+            scene: base,
+            config,
+            top,
+            bottom,
+            samples: Vec::new(),
+            sample_steps,
+            diameter: agg.diameter,
+            primary_diameter,
+            density,
+            contact_travel: None,
+            first_break: None,
+            stopped: None,
+        })
+    }
+
+    pub fn finished(&self) -> bool {
+        self.stopped.is_some()
+    }
+
+    fn travel(&self) -> f64 {
+        -self.scene.walls[self.top.index()].displacement.z
+    }
+
+    /// Records a sample after the scene advanced by `sample_steps`, and decides whether to stop.
+    pub fn sample(&mut self) {
+        let force = self.scene.walls[self.top.index()].normal_force();
+        let travel = self.travel();
+        if self.contact_travel.is_none() {
+            if force <= 0.0 {
+                // Approach before first contact; stop anyway if the plate passed the whole height.
+                if travel > self.config.max_displacement + self.diameter {
+                    self.stopped = Some(StopReason::MaxDisplacement);
+                }
+                return;
+            }
+            // First contact happened during the last interval: take its start as the origin.
+            let interval = self.sample_steps as f64 * self.config.speed * self.scene.dt().unwrap_or(0.0);
+            self.contact_travel = Some((travel - interval).max(0.0));
+            self.samples.push(self.make_sample(0.0, 0.0));
+        }
+        let displacement = travel - self.contact_travel.unwrap_or(0.0);
+        let sample = self.make_sample(displacement, force);
+        if self.first_break.is_none() && sample.intact_bonds < self.initial_bonds {
+            self.first_break = Some(displacement);
+        }
+        self.samples.push(sample);
+        let peak = self.samples.iter().map(|s| s.force).fold(0.0, f64::max);
+        if displacement >= self.config.max_displacement {
+            self.stopped = Some(StopReason::MaxDisplacement);
+        } else if let Some(frac) = self.config.stop_fraction {
+            if self.first_break.is_some() && peak > 0.0 && force < frac * peak {
+                self.stopped = Some(StopReason::ForceDrop);
+            }
+        }
+    }
+
+    fn make_sample(&self, displacement: f64, force: f64) -> SptSample {
+        SptSample {
+            time: self.scene.time,
+            displacement,
+            force,
+            bottom_force: self.scene.walls[self.bottom.index()].normal_force(),
+            intact_bonds: self.scene.bonds.intact_count(),
+            microcracks: self.scene.bonds.microcracks,
+        }
+    }
+
+    /// The derived results of rigs.md from the samples so far.
+    pub fn result(&self) -> SptResult {
+        let s = &self.samples;
+        let (k_peak, peak) = s
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |acc, (k, x)| if x.force > acc.1 { (k, x.force) } else { acc });
+        let breakage_displacement = s.get(k_peak).map_or(0.0, |x| x.displacement);
+        let energy = s[..(k_peak + 1).min(s.len())]
+            .windows(2)
+            .map(|w| 0.5 * (w[0].force + w[1].force) * (w[1].displacement - w[0].displacement))
+            .sum();
+        let pressure = peak / (std::f64::consts::PI * self.diameter * self.diameter / 4.0);
+        let inertia_number = if pressure > 0.0 {
+            self.config.speed / self.diameter * self.primary_diameter * (self.density / pressure).sqrt()
+        } else {
+            f64::NAN
+        };
+        let mut warnings = Vec::new();
+        if inertia_number > QUASI_STATIC_LIMIT {
+            warnings.push(format!(
+                "inertia number {inertia_number:.2e} exceeds {QUASI_STATIC_LIMIT:.0e}: the test is not quasi-static; lower the plate speed"
+            ));
+        }
+        if self.first_break.is_none() {
+            warnings.push("no bond broke: the breakage force is the largest force reached".into());
+        }
+        SptResult {
+            samples: s.clone(),
+            breakage_force: peak,
+            breakage_displacement,
+            first_break_displacement: self.first_break,
+            energy_to_breakage: energy,
+            inertia_number,
+            bonds_broken: self.initial_bonds - self.scene.bonds.intact_count(),
+            microcracks: self.scene.bonds.microcracks,
+            microcrack_energy: self.scene.bonds.microcrack_energy,
+            steps: self.scene.steps,
+            dt: self.scene.options.dt.unwrap_or(f64::NAN),
+            stopped_by: self.stopped.unwrap_or(StopReason::MaxDisplacement),
+            warnings,
+        }
+    }
+}
+
+/// Advances a set of runs sample by sample until all have stopped. `advance` moves a batch of
+/// scenes by a number of steps and answers per scene (one GPU submission, or CPU threads); a run
+/// whose scene fails stops with that error while the others go on. `progress` hears the number
+/// of finished runs and the largest displacement reached.
+pub fn run_batch(
+    runs: &mut [SptRun],
+    advance: &mut dyn FnMut(&mut [Scene], u64) -> Vec<Result<(), SolverError>>,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Vec<Result<(), SolverError>> {
+    let mut status: Vec<Result<(), SolverError>> = runs.iter().map(|_| Ok(())).collect();
+    loop {
+        let active: Vec<usize> = (0..runs.len()).filter(|&k| !runs[k].finished() && status[k].is_ok()).collect();
+        if active.is_empty() {
+            return status;
+        }
+        let steps = active.iter().map(|&k| runs[k].sample_steps).min().unwrap_or(1);
+        let mut scenes: Vec<Scene> = active.iter().map(|&k| std::mem::take(&mut runs[k].scene)).collect();
+        let results = advance(&mut scenes, steps);
+        for ((&k, scene), res) in active.iter().zip(scenes).zip(results) {
+            runs[k].scene = scene;
+            match res {
+                Ok(()) => runs[k].sample(),
+                Err(e) => status[k] = Err(e),
+            }
+        }
+        let done = (0..runs.len()).filter(|&k| runs[k].finished() || status[k].is_err()).count();
+        let reached = runs.iter().filter_map(|r| r.samples.last()).map(|s| s.displacement).fold(0.0, f64::max);
+        progress(done, reached);
+    }
+}
