@@ -4,17 +4,19 @@
 //
 //   dembpm script scripts/spt.rhai [--set data=../shared/data/spt_mean_2.0-2.5mm.csv]
 //
-// Writes into the output folder: spt_curve.csv (displacement_m, force_N), spt_bonds.csv
-// (displacement_m, intact_bonds), spt_curve.png and .svg (against the measured curve when `data`
-// is given), VTK frames frame_*.vtu with the series frame.pvd, and manifest.json with the results.
+// Writes into the output folder (rigs::save_spt): spt_curve.csv (displacement_m, force_N),
+// spt_bonds.csv (displacement_m, intact_bonds), spt_curve.png and .svg (against the measured curve
+// when `data` is given), VTK frames frame_*.vtu with the series frame.pvd, and manifest.json with
+// the results.
+//
+// Values the papers do not give are the solver's documented defaults for this particle
+// (solver/src/rig/paper.rs), each marked "assumption" below.
 //
 // Knobs (--set key=value; lengths in mm): diameter, primary_diameter, speed [m/s],
 // max_displacement, frame_every, dt_safety, seed, data. A test-sized run:
 //   --set diameter=0.8 --set max_displacement=0.05 --set speed=1.0
 
 import "rigs" as rigs;
-import "curves" as curves;
-import "objective" as objective;
 
 let diameter = arg("diameter", 2.28) * mm;
 let primary_diameter = arg("primary_diameter", 0.25) * mm;
@@ -28,48 +30,39 @@ let dt_safety = arg("dt_safety", 0.1);
 let seed = arg("seed", 1);
 let data = arg("data", "");
 
-// Paper 001, Table 2: E = 502 MPa. Assumptions (not in the papers): density of the porous
-// primaries 625 kg/m³, Poisson ratio 0.2.
-let poraver = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
-// Assumption: structural steel (physics.md §7).
+// Paper 001, Table 2: E = 502 MPa. Assumptions: density of the porous primaries 400 kg/m³,
+// Poisson ratio 0.2.
+let poraver = material("poraver", #{ density: 400.0, youngs: 502.0 * MPa, poisson: 0.2 });
+// Assumption: structural steel plates (physics.md §7).
 let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
 
-// Paper 001, Table 2: E = 502 MPa, breakage strain 0.0033. Assumptions: Poisson ratio 0.2, yield
-// stress 1 MPa (below the 1.66 MPa a bond carries at its breakage strain, so micro-cracks come
-// first), weakening factor 0.5.
-let bond = bond_model("microcracking", #{ youngs: 502.0 * MPa, poisson: 0.2, yield_stress: 1.0 * MPa,
+// Paper 001, Table 2: E = 502 MPa, breakage strain 0.0033. Assumptions: Poisson ratio 0.2; yield
+// stress 60 % of the stress a bond carries at its breakage strain (E·ε_break ≈ 1.66 MPa), so
+// micro-cracks come before breakage; the same yield stress in compression and in shear;
+// weakening factor 0.5.
+let yield_stress = 0.6 * 502.0 * MPa * 0.0033;
+let bond = bond_model("microcracking", #{ youngs: 502.0 * MPa, poisson: 0.2, yield_stress: yield_stress,
+                                          compression_ratio: 1.0, shear_yield_stress: yield_stress,
                                           weakening: 0.5, breakage_strain: 0.0033 });
 
-// Assumption: bond diameter half the primary diameter (the default of agglomerate_lf).
+// Assumptions: restitution 0.5; sliding friction 0.9 between primaries and 0.8 against steel; no
+// rolling friction.
+let s = scene(#{ seed: seed });
+s.interaction(poraver, poraver, #{ restitution: 0.5, sliding_friction: 0.9 });
+s.interaction(poraver, steel, #{ restitution: 0.5, sliding_friction: 0.8 });
+
+// Assumption: bond diameter half the primary diameter.
 let agg = agglomerate_lf(#{ diameter: diameter, primary_diameter: primary_diameter, material: poraver,
                             bond: bond, bond_diameter_ratio: 0.5, seed: seed });
 print(`LF agglomerate: ${agg.particle_count} primaries, ${agg.bond_count} bonds`);
 
-// Contact (restitution, friction): the rig's documented defaults (rigs::default_contact()).
-let r = rigs::spt(#{ agglomerate: agg, plate_material: steel, speed: speed,
+let r = rigs::spt(#{ agglomerate: agg, plate_material: steel, scene: s, speed: speed,
                      max_displacement: max_displacement, dt_safety: dt_safety, seed: seed,
                      vtk: out("frame"), vtk_every: frame_every });
 print(`breakage force ${r.breakage_force} N at ${r.breakage_displacement / mm} mm; ` +
       `${r.bonds_broken} bonds broken, ${r.microcracks} micro-cracks; ${r.steps} steps of ${r.dt} s`);
 
-r.curve.save_csv(out("spt_curve.csv"));
-r.intact_bonds.save_csv(out("spt_bonds.csv"));
-record("breakage_force_N", r.breakage_force);
-record("breakage_displacement_m", r.breakage_displacement);
-record("bonds_broken", r.bonds_broken);
-record("microcracks", r.microcracks);
-record("inertia_number", r.inertia_number);
-record("steps", r.steps);
-
-let shown = [r.curve];
-let labels = ["simulated (LF)"];
-if data != "" {
-    let measured = read_curve(data);
-    shown = [measured, r.curve];
-    labels = ["measured", "simulated (LF)"];
-    let l2 = objective::l2(measured, r.curve, 100);
+let l2 = rigs::save_spt(r, data, "Single-particle compression, LF, D = 2.28 mm");
+if l2 != () {
     print(`L2 distance to the measured curve: ${l2} N`);
-    record("l2_distance_N", l2);
-    record("peak_force_error", objective::peak_force_error(measured, r.curve));
 }
-curves::force_displacement_plot(out("spt_curve"), shown, labels, "Single-particle compression, LF, D = 2.28 mm");

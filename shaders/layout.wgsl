@@ -2,8 +2,8 @@
 // test compares naga's layout of each struct with the Rust one).
 //
 // Positions are scene-local (the host subtracts a per-scene origin) and stored as a whole number
-// of quanta h (i32, a power of two per scene, about a thousandth of the smallest radius) plus an
-// f32 offset below h/2. A step adds v·Δt to the small offset, so it is not rounded to the ulp of
+// of quanta h (i32; h is a power of two per scene, about r_min/65536) plus an f32 offset below
+// h/2. A step adds v·Δt to the small offset, so it is not rounded to the ulp of
 // |x| as a plain f32 position would be (which loses up to half an ulp of |x| per step, a
 // systematic error for a steady velocity), and re-basing the offset onto the grid is exact.
 // Differences of nearby positions are exact in the integer part. Integers are used rather than an
@@ -43,9 +43,10 @@ struct SceneParams {
     bonded_contact: u32,
     // h of the position grid [m]
     quantum: f32,
+    // the scene's random seed (low, high word)
+    seed_lo: u32,
+    seed_hi: u32,
     pad0: u32,
-    pad1: u32,
-    pad2: u32,
 }
 
 // Per-scene progress, written only by the step_end pass.
@@ -107,6 +108,31 @@ struct Wall {
     partial_count: u32,
     pad0: u32,
     pad1: u32,
+}
+
+// A bond's fixed data. (L₀/h)² = length0_q2_int (mod 2^32) + length0_q2_frac, for the exact
+// stretch (bond.wgsl).
+struct Bond {
+    a: u32,
+    b: u32,
+    // index into the batch's bond models
+    model: u32,
+    scene: u32,
+    diameter: f32,
+    length0: f32,
+    length0_q2_int: u32,
+    length0_q2_frac: f32,
+}
+
+// A bond's break in this advance: the midpoint (local, grid + offset), the failing ratio, the
+// step counted from the advance's start and the failure mode.
+struct BondBreak {
+    midpoint_grid: vec4<i32>,
+    midpoint_off: vec4<f32>,
+    ratio: f32,
+    step: u32,
+    mode: u32,
+    pad: u32,
 }
 
 // One first-level block of the wall sums: slots [start, end) of `wall` into partial `out`.

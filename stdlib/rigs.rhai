@@ -9,6 +9,9 @@
 //   the rig's materials gets default_contact() below;
 // - warnings of the solver (inertia number too high, no bond broke) are printed.
 
+import "curves" as curves;
+import "objective" as objective;
+
 // Contact properties for material pairs the caller did not specify. Assumptions: the papers give no
 // restitution for Poraver or steel, nor friction for Poraver; 0.5 and 0.5 are common DEM choices
 // for brittle granules. Pass `contact` (or a `scene` with interactions) to change them.
@@ -47,4 +50,56 @@ fn spt_batch(list) {
         report(results[k], `rigs::spt_batch run ${k}`);
     }
     results
+}
+
+// Multi-particle compression: `count` agglomerates placed at random in a cylinder, settled under
+// gravity, compressed by a punch. Returns a map (curve: stress–strain, punch_force, bottom_force,
+// broken_bonds, bed_height, ...).
+fn mpt(opts) {
+    run_mpt(with_defaults(opts))
+}
+
+// Writes what a single-particle test `r` produced into the output folder: spt_curve.csv
+// (displacement_m, force_N), spt_bonds.csv (displacement_m, intact_bonds), spt_curve.png and .svg
+// (against the measured curve in the file `data`, unless `data` is ""), and the main results into
+// the manifest. Returns the L2 distance to the measured curve at 100 displacements, or ().
+fn save_spt(r, data, title) {
+    r.curve.save_csv(out("spt_curve.csv"));
+    r.intact_bonds.save_csv(out("spt_bonds.csv"));
+    for key in ["breakage_force", "breakage_displacement", "first_break_displacement", "energy",
+                "bonds_broken", "microcracks", "inertia_number", "steps", "dt", "stopped_by"] {
+        record(key, r[key]);
+    }
+    let shown = [r.curve];
+    let labels = ["simulated"];
+    let l2 = ();
+    if data != "" {
+        let measured = read_curve(data);
+        shown = [measured, r.curve];
+        labels = ["measured", "simulated"];
+        l2 = objective::l2(measured, r.curve, 100);
+        record("l2_distance", l2);
+        record("peak_force_error", objective::peak_force_error(measured, r.curve));
+    }
+    curves::force_displacement_plot(out("spt_curve"), shown, labels, title);
+    l2
+}
+
+// Writes what a multi-particle test `r` produced into the output folder: mpt_curve.csv
+// (strain, stress_Pa), mpt_forces.csv (strain, force_N of the punch) and mpt_bottom.csv (of the
+// bottom plate: the difference is wall friction), mpt_bonds.csv (strain, broken_bonds),
+// mpt_curve.png and .svg (stress in MPa), and the main results into the manifest.
+fn save_mpt(r, title) {
+    r.curve.save_csv(out("mpt_curve.csv"));
+    r.punch_force.save_csv(out("mpt_forces.csv"));
+    r.bottom_force.save_csv(out("mpt_bottom.csv"));
+    r.broken_bonds.save_csv(out("mpt_bonds.csv"));
+    for key in ["bed_height", "particles", "bonds", "steps", "dt"] {
+        record(key, r[key]);
+    }
+    record("final_stress", r.curve.y[r.curve.len - 1]);
+    for ext in ["png", "svg"] {
+        plot(#{ file: out(`mpt_curve.${ext}`), curves: [r.curve], labels: ["simulated"], title: title,
+                x_label: "strain [-]", y_label: "stress [MPa]", y_scale: 1.0e-6 });
+    }
 }

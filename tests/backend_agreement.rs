@@ -25,8 +25,10 @@ fn scene() -> Scene {
     let mut s = Scene::new();
     let grain = s.add_material(Material::new("grain", 2500.0, 5e7, 0.3).unwrap());
     let steel = s.add_material(Material::new("steel", 7850.0, 210e9, 0.3).unwrap());
-    s.set_interaction(grain, grain, Interaction::new(0.5, 0.5, 0.0).unwrap()).unwrap();
-    s.set_interaction(grain, steel, Interaction::new(0.5, 0.3, 0.0).unwrap()).unwrap();
+    s.set_interaction(grain, grain, Interaction::new(0.5, 0.5, 0.0).unwrap())
+        .unwrap();
+    s.set_interaction(grain, steel, Interaction::new(0.5, 0.3, 0.0).unwrap())
+        .unwrap();
     // A 6 × 6 × 8 lattice of spacing 2 mm, radii 0.96–1 mm and centres jittered by up to 0.02 mm
     // (seeded), resting on the bottom plate in a square box of four plates.
     let mut rng = SplitMix64::new(7);
@@ -36,15 +38,30 @@ fn scene() -> Scene {
             for i in 0..n {
                 let x = DVec3::new((i as f64 + 0.5) * a, (j as f64 + 0.5) * a, (k as f64 + 0.5) * a);
                 let r = rng.range(0.96e-3, 1e-3);
-                s.add_sphere(x + rng.in_box(DVec3::splat(-2e-5), DVec3::splat(2e-5)), r, grain).unwrap();
+                s.add_sphere(x + rng.in_box(DVec3::splat(-2e-5), DVec3::splat(2e-5)), r, grain)
+                    .unwrap();
             }
         }
     }
     let side = n as f64 * a;
-    let plate = |point: DVec3, normal: DVec3| WallShape::Plate { point, normal, radius: None };
+    let plate = |point: DVec3, normal: DVec3| WallShape::Plate {
+        point,
+        normal,
+        radius: None,
+    };
     s.add_wall(plate(DVec3::ZERO, DVec3::Z), steel).unwrap();
-    let lid = s.add_wall(plate(DVec3::new(0.0, 0.0, layers as f64 * a - 0.02e-3), -DVec3::Z), steel).unwrap();
-    for (point, normal) in [(DVec3::ZERO, DVec3::X), (DVec3::ZERO, DVec3::Y), (DVec3::splat(side), -DVec3::X), (DVec3::splat(side), -DVec3::Y)] {
+    let lid = s
+        .add_wall(
+            plate(DVec3::new(0.0, 0.0, layers as f64 * a - 0.02e-3), -DVec3::Z),
+            steel,
+        )
+        .unwrap();
+    for (point, normal) in [
+        (DVec3::ZERO, DVec3::X),
+        (DVec3::ZERO, DVec3::Y),
+        (DVec3::splat(side), -DVec3::X),
+        (DVec3::splat(side), -DVec3::Y),
+    ] {
         s.add_wall(plate(point, normal), steel).unwrap();
     }
     s.walls[lid.index()].velocity = DVec3::new(0.0, 0.0, -0.05);
@@ -58,14 +75,20 @@ fn history(backend: &mut dyn Backend, mut s: Scene) -> Vec<[f64; 3]> {
     (0..STEPS / SAMPLE)
         .map(|_| {
             backend.advance(&mut s, SAMPLE).expect("scene advances");
-            [s.walls[0].normal_force(), s.walls[1].normal_force(), s.walls[2].normal_force()]
+            [
+                s.walls[0].normal_force(),
+                s.walls[1].normal_force(),
+                s.walls[2].normal_force(),
+            ]
         })
         .collect()
 }
 
 #[test]
 fn plate_forces_agree_between_cpu_and_gpu() {
-    let Some(mut gpu) = gpu_support::gpu_backend("backend agreement") else { return };
+    let Some(mut gpu) = gpu_support::gpu_backend("backend agreement") else {
+        return;
+    };
     let base = scene();
     println!("{} particles", base.particles.len());
     let on_cpu = history(&mut CpuBackend::new(Some(1)).unwrap(), base.clone());
@@ -75,7 +98,16 @@ fn plate_forces_agree_between_cpu_and_gpu() {
     let mut worst: f64 = 0.0;
     for (k, (c, g)) in on_cpu.iter().zip(&on_gpu).enumerate() {
         let d = (0..3).map(|w| (c[w] - g[w]).abs() / peak).fold(0.0, f64::max);
-        println!("step {:5}: CPU {:.6e} {:.6e} {:.6e} | GPU {:.6e} {:.6e} {:.6e} | {d:.1e}", (k as u64 + 1) * SAMPLE, c[0], c[1], c[2], g[0], g[1], g[2]);
+        println!(
+            "step {:5}: CPU {:.6e} {:.6e} {:.6e} | GPU {:.6e} {:.6e} {:.6e} | {d:.1e}",
+            (k as u64 + 1) * SAMPLE,
+            c[0],
+            c[1],
+            c[2],
+            g[0],
+            g[1],
+            g[2]
+        );
         worst = worst.max(d);
     }
     println!("worst difference / peak force: {worst:.2e} (gate {GATE:e})");
@@ -87,12 +119,15 @@ fn plate_forces_agree_between_cpu_and_gpu() {
 /// the lists grow and the run goes on from the same step. The result must match the CPU's.
 #[test]
 fn lists_outgrow_their_room_and_the_run_goes_on() {
-    let Some(mut gpu) = gpu_support::gpu_backend("growing lists") else { return };
+    let Some(mut gpu) = gpu_support::gpu_backend("growing lists") else {
+        return;
+    };
     let mut s = Scene::new();
     let m = s.add_material(Material::new("grain", 2500.0, 1e9, 0.3).unwrap());
-    s.set_interaction(m, m, Interaction::new(0.5, 0.3, 0.0).unwrap()).unwrap();
+    s.set_interaction(m, m, Interaction::new(0.5, 0.3, 0.0).unwrap())
+        .unwrap();
     // Gaps of 0.3 mm, beyond the default skin (0.2 mm); a uniform compression closes them all
-    // at once after about 65 steps.
+    // at once after about 130 steps, and the impacts (e = 0.5) last about 16 steps.
     let (r, a, n) = (1e-3, 2.3e-3, 12);
     let centre = DVec3::splat(0.5 * (n - 1) as f64 * a);
     for k in 0..n {
@@ -105,15 +140,37 @@ fn lists_outgrow_their_room_and_the_run_goes_on() {
         }
     }
     s.options.dt = Some(5e-7);
-    let steps = 100;
+    let steps = 200;
+    let energy = s.particles.kinetic_energy();
     let mut on_cpu = s.clone();
-    CpuBackend::new(Some(1)).unwrap().advance(&mut on_cpu, steps).unwrap();
+    CpuBackend::new(Some(1))
+        .unwrap()
+        .advance(&mut on_cpu, steps)
+        .unwrap();
     let mut on_gpu = s;
     Backend::advance(&mut gpu, &mut on_gpu, steps).unwrap();
     let (pc, pg) = (&on_cpu.contacts.pairs, &on_gpu.contacts.pairs);
-    println!("{} particles, pairs at the end: CPU {}, GPU {}; touching: CPU {}, GPU {}", n * n * n, pc.len(), pg.len(), pc.contact_count(), pg.contact_count());
-    assert!(pg.contact_count() > 2000, "the particles collided ({} contacts)", pg.contact_count());
-    assert_eq!(pc.contact_count(), pg.contact_count());
+    println!(
+        "{} particles, pairs at the end: CPU {}, GPU {}; touching: CPU {}, GPU {}",
+        n * n * n,
+        pc.len(),
+        pg.len(),
+        pc.contact_count(),
+        pg.contact_count()
+    );
+    assert!(pg.len() > 4000, "the lists grew from none to {}", pg.len());
+    assert_eq!(
+        (pc.offsets.clone(), pc.j.clone()),
+        (pg.offsets.clone(), pg.j.clone()),
+        "the same pairs"
+    );
+    let (ec, eg) = (
+        on_cpu.particles.kinetic_energy(),
+        on_gpu.particles.kinetic_energy(),
+    );
+    println!("kinetic energy: start {energy:.6e} J, end CPU {ec:.6e} J, GPU {eg:.6e} J");
+    assert!(ec < 0.5 * energy, "the particles collided");
+    assert!((ec - eg).abs() < 1e-5 * ec);
     let worst = (0..on_cpu.particles.len())
         .map(|i| (on_cpu.particles.position[i] - on_gpu.particles.position[i]).length() / r)
         .fold(0.0, f64::max);
@@ -126,7 +183,9 @@ fn lists_outgrow_their_room_and_the_run_goes_on() {
 /// replaced when the host scene differs from what the last advance wrote back).
 #[test]
 fn host_changes_between_advances_are_seen() {
-    let Some(mut gpu) = gpu_support::gpu_backend("host changes") else { return };
+    let Some(mut gpu) = gpu_support::gpu_backend("host changes") else {
+        return;
+    };
     let base = scene();
     let run = |backend: &mut dyn Backend| {
         let mut s = base.clone();
@@ -138,9 +197,11 @@ fn host_changes_between_advances_are_seen() {
     };
     let (c, g) = (run(&mut CpuBackend::new(Some(1)).unwrap()), run(&mut gpu));
     let d = (c.particles.position[7] - g.particles.position[7]).length();
-    println!("particle 7 moved {:.3e} m on the CPU, {:.3e} m on the GPU; they differ by {d:.2e} m",
+    println!(
+        "particle 7 moved {:.3e} m on the CPU, {:.3e} m on the GPU; they differ by {d:.2e} m",
         (c.particles.position[7] - base.particles.position[7]).length(),
-        (g.particles.position[7] - base.particles.position[7]).length());
+        (g.particles.position[7] - base.particles.position[7]).length()
+    );
     assert!(d < 1e-9);
     assert!((c.walls[1].displacement - g.walls[1].displacement).length() < 1e-12);
 }
@@ -149,10 +210,15 @@ fn host_changes_between_advances_are_seen() {
 /// diagnosis.
 #[test]
 fn a_blow_up_is_reported_like_on_the_cpu() {
-    let Some(mut gpu) = gpu_support::gpu_backend("blow-up") else { return };
+    let Some(mut gpu) = gpu_support::gpu_backend("blow-up") else {
+        return;
+    };
     let mut s = scene();
     s.options.dt = Some(2e-3);
-    let cpu_err = CpuBackend::new(Some(1)).unwrap().advance(&mut s.clone(), 200).unwrap_err();
+    let cpu_err = CpuBackend::new(Some(1))
+        .unwrap()
+        .advance(&mut s.clone(), 200)
+        .unwrap_err();
     let gpu_err = Backend::advance(&mut gpu, &mut s, 200).unwrap_err();
     println!("CPU: {cpu_err}\nGPU: {gpu_err}");
     let cause = |e: &dembpm_solver::SolverError| match e {
@@ -160,4 +226,152 @@ fn a_blow_up_is_reported_like_on_the_cpu() {
         other => panic!("not a blow-up: {other}"),
     };
     assert_eq!(cause(&cpu_err), cause(&gpu_err));
+}
+
+/// validation.md "Backend agreement": an LF agglomerate (D = 1.4 mm, Poraver primaries of
+/// 0.25 mm, micro-cracking bonds with the paper's LF parameters) compressed between two steel
+/// plates. The top plate moves at 3 m/s, sixty times the rig's speed, so that the first breaks
+/// come within 3000 steps (this compares backends, it is not a quasi-static test). Gates: plate
+/// forces within 1e-3 of the peak force until the first bond breaks, and the same first breaks
+/// (bond, step and mode) on both backends.
+#[test]
+fn agglomerate_compression_agrees_until_the_first_breaks() {
+    use dembpm_solver::agglomerate::{generate_lf, LfParams};
+    use dembpm_solver::rig::paper::{PaperModel, PaperParameters};
+    use dembpm_solver::rig::spt::{SptConfig, SptRun};
+    let Some(mut gpu) = gpu_support::gpu_backend("agglomerate agreement") else {
+        return;
+    };
+    let agg = generate_lf(&LfParams {
+        diameter: 1.4e-3,
+        seed: 3,
+        ..LfParams::default()
+    })
+    .expect("LF agglomerate");
+    let (base, materials, steel) = PaperParameters::of(PaperModel::Lf228)
+        .scene(5)
+        .expect("paper scene");
+    let config = SptConfig {
+        speed: 3.0,
+        initial_gap: 0.0,
+        ..SptConfig::default()
+    };
+    let run = SptRun::new(base, &agg, &materials, steel, config).expect("SPT scene");
+    let (top, bottom) = (run.top.index(), run.bottom.index());
+    println!(
+        "{} particles, {} bonds, Δt = {:.3e} s",
+        run.scene.particles.len(),
+        run.scene.bonds.len(),
+        run.scene.options.dt.unwrap()
+    );
+    let (sample, samples) = (100, 30);
+    let history = |backend: &mut dyn Backend| {
+        let mut s = run.scene.clone();
+        let mut h = Vec::new();
+        for _ in 0..samples {
+            backend.advance(&mut s, sample).expect("advances");
+            h.push((
+                s.walls[top].normal_force(),
+                s.walls[bottom].normal_force(),
+                s.bonds.breaks.len(),
+            ));
+        }
+        (h, s)
+    };
+    let (hc, sc) = history(&mut CpuBackend::new(Some(1)).unwrap());
+    let (hg, sg) = history(&mut gpu);
+    let peak = hc.iter().map(|x| x.0.max(x.1)).fold(0.0, f64::max);
+    let mut worst: f64 = 0.0;
+    for (k, (c, g)) in hc.iter().zip(&hg).enumerate() {
+        let d = (c.0 - g.0).abs().max((c.1 - g.1).abs()) / peak;
+        println!(
+            "step {:5}: top CPU {:.6e} GPU {:.6e} N, bottom CPU {:.6e} GPU {:.6e} N, breaks {} / {}, {d:.1e}",
+            (k + 1) * sample as usize,
+            c.0,
+            g.0,
+            c.1,
+            g.1,
+            c.2,
+            g.2
+        );
+        if c.2 == 0 && g.2 == 0 {
+            worst = worst.max(d);
+        }
+    }
+    let (bc, bg) = (&sc.bonds.breaks, &sg.bonds.breaks);
+    println!(
+        "peak force {peak:.4e} N; worst difference before the first break {worst:.2e}; breaks CPU {}, GPU {}",
+        bc.len(),
+        bg.len()
+    );
+    let first = bc.len().min(bg.len()).min(5);
+    for k in 0..first {
+        println!(
+            "break {k}: CPU bond {} step {} {:?} | GPU bond {} step {} {:?}",
+            bc[k].bond, bc[k].step, bc[k].mode, bg[k].bond, bg[k].step, bg[k].mode
+        );
+    }
+    assert!(
+        peak > 0.0 && worst < 1e-3,
+        "forces differ by {worst:e} of the peak"
+    );
+    assert!(first >= 1, "bonds broke within the run");
+    for k in 0..first {
+        assert_eq!(
+            (bc[k].bond, bc[k].step, bc[k].mode),
+            (bg[k].bond, bg[k].step, bg[k].mode),
+            "break {k}"
+        );
+    }
+}
+
+/// Scenes of a batch share the device but never interact: two copies of the box scene on top of
+/// each other (same coordinates) and a free-flying sphere pair, as one batch, must each match the
+/// scene run alone on the CPU. A fourth scene with a far too large time step blows up: the error
+/// names it, and the others still run all their steps.
+#[test]
+fn batched_scenes_never_interact() {
+    let Some(mut gpu) = gpu_support::gpu_backend("batch") else {
+        return;
+    };
+    let mut pair = Scene::new();
+    let m = pair.add_material(Material::new("glass", 2800.0, 48e9, 0.2).unwrap());
+    pair.set_interaction(m, m, Interaction::new(0.8, 0.3, 0.0).unwrap())
+        .unwrap();
+    for (x, v) in [(-1.1e-2, 1.0), (1.1e-2, -1.0)] {
+        let p = pair.add_sphere(DVec3::new(x, 2e-3, 5e-3), 1e-2, m).unwrap();
+        pair.particles.velocity[p.index()] = DVec3::new(v, 0.0, 0.0);
+    }
+    pair.options.dt = Some(2e-7);
+    let mut shifted = scene();
+    shifted.walls[1].velocity = DVec3::new(0.0, 0.0, -0.2);
+    let mut broken = scene();
+    broken.options.dt = Some(2e-3);
+    let steps = 300;
+    let mut batch = vec![scene(), shifted, pair, broken];
+    let alone: Vec<Scene> = batch[..3]
+        .iter()
+        .map(|s| {
+            let mut s = s.clone();
+            CpuBackend::new(Some(1)).unwrap().advance(&mut s, steps).unwrap();
+            s
+        })
+        .collect();
+    let err = Backend::advance_batch(&mut gpu, &mut batch, steps).unwrap_err();
+    println!("batch error: {err}");
+    assert!(err.to_string().contains("scene 3 of the batch"), "{err}");
+    for (k, (g, c)) in batch.iter().zip(&alone).enumerate() {
+        assert_eq!(g.steps, steps, "scene {k} ran all steps");
+        let scale = c.particles.radius[0];
+        let d = (0..c.particles.len())
+            .map(|i| (g.particles.position[i] - c.particles.position[i]).length())
+            .fold(0.0, f64::max);
+        println!(
+            "scene {k}: {} particles, largest position difference from running alone on the CPU {:.2e} radii",
+            c.particles.len(),
+            d / scale
+        );
+        assert!(d < 1e-5 * scale);
+    }
+    assert!(batch[3].steps < steps);
 }

@@ -39,12 +39,30 @@ fn log_uniform(rng: &mut SplitMix64, lo: f64, hi: f64) -> f64 {
     (rng.range(lo.ln(), hi.ln())).exp()
 }
 
-fn push3(out: &mut Vec<f32>, v: DVec3) {
-    out.extend([v.x as f32, v.y as f32, v.z as f32]);
+/// Input words for a probe: floats go as their f32 bits.
+#[derive(Default)]
+struct Words(Vec<u32>);
+
+impl Words {
+    fn f(&mut self, x: f64) {
+        self.0.push((x as f32).to_bits());
+    }
+
+    fn v(&mut self, v: DVec3) {
+        [v.x, v.y, v.z].into_iter().for_each(|x| self.f(x));
+    }
+
+    fn u(&mut self, x: u32) {
+        self.0.push(x);
+    }
 }
 
-fn get3(v: &[f32], at: usize) -> DVec3 {
-    DVec3::new(v[at] as f64, v[at + 1] as f64, v[at + 2] as f64)
+fn get(v: &[u32], at: usize) -> f64 {
+    f32::from_bits(v[at]) as f64
+}
+
+fn get3(v: &[u32], at: usize) -> DVec3 {
+    DVec3::new(get(v, at), get(v, at + 1), get(v, at + 2))
 }
 
 /// |a − b| / (|b| + floor)
@@ -68,31 +86,25 @@ const HM_IN: usize = 27;
 const HM_OUT: usize = 12;
 
 const HM_PROBE: &str = r#"
-fn v3(at: u32) -> vec3<f32> {
-    return vec3<f32>(input[at], input[at + 1u], input[at + 2u]);
-}
-
 fn probe(k: u32) {
     let b = k * 27u;
-    let c = PairConstants(input[b], input[b + 1u], input[b + 2u], input[b + 3u], input[b + 4u], input[b + 5u]);
+    let c = PairConstants(fin(b), fin(b + 1u), fin(b + 2u), fin(b + 3u), fin(b + 4u), fin(b + 5u));
     var inp: ContactInput;
-    inp.n = v3(b + 6u);
-    inp.overlap = input[b + 9u];
-    inp.arm_i = input[b + 10u];
-    inp.arm_j = input[b + 11u];
-    inp.v_rel = v3(b + 12u);
-    inp.omega_rel = v3(b + 15u);
-    inp.r_star = input[b + 18u];
-    inp.m_star = input[b + 19u];
-    inp.inertia = vec2<f32>(input[b + 20u], input[b + 21u]);
-    let out = hertz_mindlin(c, inp, v3(b + 22u), input[b + 25u], u32(input[b + 26u]));
+    inp.n = vin(b + 6u);
+    inp.overlap = fin(b + 9u);
+    inp.arm_i = fin(b + 10u);
+    inp.arm_j = fin(b + 11u);
+    inp.v_rel = vin(b + 12u);
+    inp.omega_rel = vin(b + 15u);
+    inp.r_star = fin(b + 18u);
+    inp.m_star = fin(b + 19u);
+    inp.inertia = vec2<f32>(fin(b + 20u), fin(b + 21u));
+    let out = hertz_mindlin(c, inp, vin(b + 22u), fin(b + 25u), input[b + 26u]);
     let o = k * 12u;
-    let r = array<vec3<f32>, 4>(out.force_on_j, out.torque_on_i, out.torque_on_j, out.tangential);
-    for (var k = 0u; k < 4u; k++) {
-        output[o + 3u * k] = r[k].x;
-        output[o + 3u * k + 1u] = r[k].y;
-        output[o + 3u * k + 2u] = r[k].z;
-    }
+    vout(o, out.force_on_j);
+    vout(o + 3u, out.torque_on_i);
+    vout(o + 6u, out.torque_on_j);
+    vout(o + 9u, out.tangential);
 }
 "#;
 
@@ -100,14 +112,27 @@ impl HmCase {
     /// The same case with every input rounded to f32.
     fn rounded(mut self) -> Self {
         let c = &mut self.c;
-        for x in [&mut c.e_star, &mut c.g_star, &mut c.beta, &mut c.mu_s, &mut c.mu_r, &mut c.tangential_ratio] {
+        for x in [
+            &mut c.e_star,
+            &mut c.g_star,
+            &mut c.beta,
+            &mut c.mu_s,
+            &mut c.mu_r,
+            &mut c.tangential_ratio,
+        ] {
             *x = r32(*x);
         }
         let i = &mut self.inp;
         i.n = v32(i.n);
         i.v_rel = v32(i.v_rel);
         i.omega_rel = v32(i.omega_rel);
-        for x in [&mut i.overlap, &mut i.arm_i, &mut i.arm_j, &mut i.r_star, &mut i.m_star] {
+        for x in [
+            &mut i.overlap,
+            &mut i.arm_i,
+            &mut i.arm_j,
+            &mut i.r_star,
+            &mut i.m_star,
+        ] {
             *x = r32(*x);
         }
         i.inertia = i.inertia.map(r32);
@@ -116,17 +141,29 @@ impl HmCase {
         self
     }
 
-    fn encode(&self, out: &mut Vec<f32>) {
+    fn encode(&self, w: &mut Words) {
         let c = &self.c;
-        out.extend([c.e_star, c.g_star, c.beta, c.mu_s, c.mu_r, c.tangential_ratio].map(|x| x as f32));
-        push3(out, self.inp.n);
-        out.extend([self.inp.overlap, self.inp.arm_i, self.inp.arm_j].map(|x| x as f32));
-        push3(out, self.inp.v_rel);
-        push3(out, self.inp.omega_rel);
+        [c.e_star, c.g_star, c.beta, c.mu_s, c.mu_r, c.tangential_ratio]
+            .into_iter()
+            .for_each(|x| w.f(x));
+        w.v(self.inp.n);
+        [self.inp.overlap, self.inp.arm_i, self.inp.arm_j]
+            .into_iter()
+            .for_each(|x| w.f(x));
+        w.v(self.inp.v_rel);
+        w.v(self.inp.omega_rel);
         // An infinite inertia (a wall) goes to the shader as F32_MAX, as the wall pass sends it.
-        out.extend([self.inp.r_star, self.inp.m_star, self.inp.inertia[0], self.inp.inertia[1]].map(|x| (x as f32).min(f32::MAX)));
-        push3(out, self.xi);
-        out.extend([self.dt as f32, self.attractive as u32 as f32]);
+        [
+            self.inp.r_star,
+            self.inp.m_star,
+            self.inp.inertia[0].min(f32::MAX as f64),
+            self.inp.inertia[1].min(f32::MAX as f64),
+        ]
+        .into_iter()
+        .for_each(|x| w.f(x));
+        w.v(self.xi);
+        w.f(self.dt);
+        w.u(self.attractive as u32);
     }
 
     fn run(&self) -> ContactOutput {
@@ -155,13 +192,30 @@ impl HmCase {
 
 fn constants(e_star: f64, g_ratio: f64, beta: f64, mu_s: f64, mu_r: f64) -> PairConstants {
     let g_star = e_star * g_ratio;
-    PairConstants { e_star, g_star, beta, mu_s, mu_r, tangential_ratio: (4.0 * g_star / e_star).sqrt() }
+    PairConstants {
+        e_star,
+        g_star,
+        beta,
+        mu_s,
+        mu_r,
+        tangential_ratio: (4.0 * g_star / e_star).sqrt(),
+    }
 }
 
 fn random_hm(rng: &mut SplitMix64) -> HmCase {
     let e_star = log_uniform(rng, 1e7, 2e11);
-    let mu_r = if rng.uniform() < 0.5 { 0.0 } else { rng.range(0.0, 0.2) };
-    let c = constants(e_star, rng.range(0.3, 0.5), -rng.range(0.0, 1.0), rng.range(0.0, 1.0), mu_r);
+    let mu_r = if rng.uniform() < 0.5 {
+        0.0
+    } else {
+        rng.range(0.0, 0.2)
+    };
+    let c = constants(
+        e_star,
+        rng.range(0.3, 0.5),
+        -rng.range(0.0, 1.0),
+        rng.range(0.0, 1.0),
+        mu_r,
+    );
     let r_i = log_uniform(rng, 1e-4, 0.1);
     let r_j = r_i * rng.range(0.5, 2.0);
     let rho = rng.range(500.0, 8000.0);
@@ -188,7 +242,14 @@ fn random_hm(rng: &mut SplitMix64) -> HmCase {
             r_star,
             m_star: m_i * m_j / (m_i + m_j),
             // One case in five is a wall: j's inertia infinite.
-            inertia: [0.4 * m_i * r_i * r_i, if rng.uniform() < 0.2 { f64::INFINITY } else { 0.4 * m_j * r_j * r_j }],
+            inertia: [
+                0.4 * m_i * r_i * r_i,
+                if rng.uniform() < 0.2 {
+                    f64::INFINITY
+                } else {
+                    0.4 * m_j * r_j * r_j
+                },
+            ],
         },
         xi,
         dt,
@@ -255,14 +316,18 @@ fn edge_hm() -> Vec<HmCase> {
 
 #[test]
 fn hertz_mindlin_agrees() {
-    let Some(gpu) = device("hertz_mindlin_agrees") else { return };
+    let Some(gpu) = device("hertz_mindlin_agrees") else {
+        return;
+    };
     let mut rng = SplitMix64::new(0x4e52_7a11);
     let mut cases: Vec<HmCase> = edge_hm();
     cases.extend((0..RANDOM_CASES).map(|_| random_hm(&mut rng)));
     let cases: Vec<HmCase> = cases.into_iter().map(HmCase::rounded).collect();
-    let mut input = Vec::with_capacity(cases.len() * HM_IN);
+    let mut input = Words::default();
     cases.iter().for_each(|c| c.encode(&mut input));
-    let out = probe::run(&gpu, HM_PROBE, cases.len() as u32, &input, cases.len() * HM_OUT).expect("probe runs");
+    assert_eq!(input.0.len(), cases.len() * HM_IN);
+    let out =
+        probe::run(&gpu, HM_PROBE, cases.len() as u32, &input.0, cases.len() * HM_OUT).expect("probe runs");
     let (mut worst, mut skipped) = (0.0f64, 0);
     for (k, case) in cases.iter().enumerate() {
         if case.near_threshold() {
@@ -282,38 +347,41 @@ fn hertz_mindlin_agrees() {
         ];
         let e = errs.iter().cloned().fold(0.0, f64::max);
         worst = worst.max(e);
-        assert!(e < GATE, "case {k}: errors {errs:?}\nRust {want:?}\nWGSL {:?}", &out[o..o + HM_OUT]);
+        assert!(
+            e < GATE,
+            "case {k}: errors {errs:?}\nRust {want:?}\nWGSL {:?}",
+            (0..HM_OUT).map(|i| get(&out, o + i)).collect::<Vec<_>>()
+        );
     }
-    println!("hertz_mindlin: {} cases, worst relative error {worst:.2e}, {skipped} near a threshold skipped", cases.len());
-    assert!(skipped * 50 < cases.len(), "{skipped} of {} cases sit near a threshold", cases.len());
+    println!(
+        "hertz_mindlin: {} cases, worst relative error {worst:.2e}, {skipped} near a threshold skipped",
+        cases.len()
+    );
+    assert!(
+        skipped * 50 < cases.len(),
+        "{skipped} of {} cases sit near a threshold",
+        cases.len()
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
 // wall_contact
 
 const WALL_PROBE: &str = r#"
-fn v3(at: u32) -> vec3<f32> {
-    return vec3<f32>(input[at], input[at + 1u], input[at + 2u]);
-}
-
 // input per case: kind, axis (3), radius, height, x − point (3), r; output: hit, overlap, n, point
 fn probe(k: u32) {
     let b = k * 10u;
     var t: WallTouch;
-    if input[b] == 0.0 {
-        t = plate(v3(b + 1u), input[b + 4u], v3(b + 6u), input[b + 9u]);
+    if input[b] == 0u {
+        t = plate(vin(b + 1u), fin(b + 4u), vin(b + 6u), fin(b + 9u));
     } else {
-        t = cylinder(v3(b + 1u), input[b + 4u], input[b + 5u], v3(b + 6u), input[b + 9u]);
+        t = cylinder(vin(b + 1u), fin(b + 4u), fin(b + 5u), vin(b + 6u), fin(b + 9u));
     }
     let o = k * 8u;
-    output[o] = f32(t.hit);
-    output[o + 1u] = t.overlap;
-    output[o + 2u] = t.n.x;
-    output[o + 3u] = t.n.y;
-    output[o + 4u] = t.n.z;
-    output[o + 5u] = t.point.x;
-    output[o + 6u] = t.point.y;
-    output[o + 7u] = t.point.z;
+    output[o] = t.hit;
+    fout(o + 1u, t.overlap);
+    vout(o + 2u, t.n);
+    vout(o + 5u, t.point);
 }
 "#;
 
@@ -334,7 +402,13 @@ impl WallCase {
         if self.cylinder {
             wall_contact::cylinder(self.point, self.axis, self.radius, self.height, self.x, self.r)
         } else {
-            wall_contact::plate(self.point, self.axis, (self.radius > 0.0).then_some(self.radius), self.x, self.r)
+            wall_contact::plate(
+                self.point,
+                self.axis,
+                (self.radius > 0.0).then_some(self.radius),
+                self.x,
+                self.r,
+            )
         }
     }
 
@@ -344,9 +418,16 @@ impl WallCase {
         let h = rel.dot(self.axis);
         let radial = (rel - h * self.axis).length();
         if self.cylinder {
-            [h.abs(), (h - self.height).abs(), radial].into_iter().fold(f64::INFINITY, f64::min) / self.r
+            [h.abs(), (h - self.height).abs(), radial]
+                .into_iter()
+                .fold(f64::INFINITY, f64::min)
+                / self.r
         } else {
-            let disk = if self.radius > 0.0 { (radial - self.radius).abs() } else { f64::INFINITY };
+            let disk = if self.radius > 0.0 {
+                (radial - self.radius).abs()
+            } else {
+                f64::INFINITY
+            };
             (h + self.r).abs().min(disk) / self.r
         }
     }
@@ -373,40 +454,88 @@ fn random_wall(rng: &mut SplitMix64) -> WallCase {
     } else {
         point + axis * r * rng.range(-2.0, 2.0) + rng.in_box(DVec3::splat(-scale), DVec3::splat(scale))
     };
-    WallCase { cylinder, point: v32(point), axis: v32(axis), radius: r32(radius), height: r32(height), x: v32(x), r: r32(r) }
+    WallCase {
+        cylinder,
+        point: v32(point),
+        axis: v32(axis),
+        radius: r32(radius),
+        height: r32(height),
+        x: v32(x),
+        r: r32(r),
+    }
 }
 
 fn edge_walls() -> Vec<WallCase> {
-    let plate = WallCase { cylinder: false, point: DVec3::ZERO, axis: DVec3::Z, radius: 0.0, height: 0.0, x: DVec3::new(0.3, -0.2, 0.9), r: 1.0 };
-    let cyl = WallCase { cylinder: true, point: DVec3::ZERO, axis: DVec3::Z, radius: 10.0, height: 5.0, x: DVec3::new(9.5, 0.0, 1.0), r: 1.0 };
+    let plate = WallCase {
+        cylinder: false,
+        point: DVec3::ZERO,
+        axis: DVec3::Z,
+        radius: 0.0,
+        height: 0.0,
+        x: DVec3::new(0.3, -0.2, 0.9),
+        r: 1.0,
+    };
+    let cyl = WallCase {
+        cylinder: true,
+        point: DVec3::ZERO,
+        axis: DVec3::Z,
+        radius: 10.0,
+        height: 5.0,
+        x: DVec3::new(9.5, 0.0, 1.0),
+        r: 1.0,
+    };
     vec![
         plate,
-        WallCase { x: DVec3::new(0.0, 0.0, -1.5), ..plate },
-        WallCase { radius: 0.5, x: DVec3::new(1.0, 0.0, 0.9), ..plate },
-        WallCase { radius: 2.0, x: DVec3::new(1.0, 0.0, 0.9), ..plate },
+        WallCase {
+            x: DVec3::new(0.0, 0.0, -1.5),
+            ..plate
+        },
+        WallCase {
+            radius: 0.5,
+            x: DVec3::new(1.0, 0.0, 0.9),
+            ..plate
+        },
+        WallCase {
+            radius: 2.0,
+            x: DVec3::new(1.0, 0.0, 0.9),
+            ..plate
+        },
         cyl,
-        WallCase { x: DVec3::new(0.0, 0.0, 1.0), ..cyl },
-        WallCase { x: DVec3::new(9.5, 0.0, 6.0), ..cyl },
-        WallCase { x: DVec3::new(12.0, 0.0, 1.0), ..cyl },
+        WallCase {
+            x: DVec3::new(0.0, 0.0, 1.0),
+            ..cyl
+        },
+        WallCase {
+            x: DVec3::new(9.5, 0.0, 6.0),
+            ..cyl
+        },
+        WallCase {
+            x: DVec3::new(12.0, 0.0, 1.0),
+            ..cyl
+        },
     ]
 }
 
 #[test]
 fn wall_contact_agrees() {
-    let Some(gpu) = device("wall_contact_agrees") else { return };
+    let Some(gpu) = device("wall_contact_agrees") else {
+        return;
+    };
     let mut rng = SplitMix64::new(0x3a11_c0de);
     let mut cases = edge_walls();
     cases.extend((0..RANDOM_CASES).map(|_| random_wall(&mut rng)));
-    let mut input = Vec::with_capacity(cases.len() * 10);
+    let mut input = Words::default();
     for c in &cases {
-        input.push(c.cylinder as u32 as f32);
-        push3(&mut input, c.axis);
-        input.extend([c.radius as f32, c.height as f32]);
+        input.u(c.cylinder as u32);
+        input.v(c.axis);
+        input.f(c.radius);
+        input.f(c.height);
         // The WGSL function takes x − point, which the passes form from grid positions.
-        push3(&mut input, c.x - c.point);
-        input.push(c.r as f32);
+        input.v(c.x - c.point);
+        input.f(c.r);
     }
-    let out = probe::run(&gpu, WALL_PROBE, cases.len() as u32, &input, cases.len() * 8).expect("probe runs");
+    let out =
+        probe::run(&gpu, WALL_PROBE, cases.len() as u32, &input.0, cases.len() * 8).expect("probe runs");
     let (mut worst, mut skipped, mut hits) = (0.0f64, 0, 0);
     for (k, c) in cases.iter().enumerate() {
         if c.margin() < 1e-4 {
@@ -415,19 +544,816 @@ fn wall_contact_agrees() {
         }
         let o = k * 8;
         let want = c.rust();
-        assert_eq!(out[o] != 0.0, want.is_some(), "case {k} {c:?}: hit differs");
+        assert_eq!(out[o] != 0, want.is_some(), "case {k} {c:?}: hit differs");
         let Some(t) = want else { continue };
         hits += 1;
         let e = [
-            (out[o + 1] as f64 - t.overlap).abs() / c.r,
+            (get(&out, o + 1) - t.overlap).abs() / c.r,
             rel(get3(&out, o + 2), t.n, 0.0),
             rel(get3(&out, o + 5), t.point - c.point, c.r),
         ]
         .into_iter()
         .fold(0.0, f64::max);
         worst = worst.max(e);
-        assert!(e < GATE, "case {k} {c:?}: error {e:.2e}, Rust {t:?}, WGSL {:?}", &out[o..o + 8]);
+        assert!(
+            e < GATE,
+            "case {k} {c:?}: error {e:.2e}, Rust {t:?}, WGSL {:?}",
+            (1..8).map(|i| get(&out, o + i)).collect::<Vec<_>>()
+        );
     }
     println!("wall_contact: {} cases ({hits} touching), worst relative error {worst:.2e}, {skipped} near an edge skipped", cases.len());
     assert!(skipped * 50 < cases.len());
+}
+
+// ---------------------------------------------------------------------------------------------
+// counter_rng: bit for bit.
+
+#[test]
+fn counter_rng_agrees_bit_for_bit() {
+    use dembpm_solver::model::counter_rng::{philox4x32, uniform};
+    let Some(gpu) = device("counter_rng_agrees_bit_for_bit") else {
+        return;
+    };
+    let mut rng = SplitMix64::new(0x0c07_7e12);
+    let mut keys: Vec<(u64, u32, u32)> = vec![
+        (0, 0, 0),
+        (u64::MAX, u32::MAX, u32::MAX),
+        (1234, 0, 7),
+        (1 << 32, 1, u32::MAX),
+    ];
+    keys.extend((0..RANDOM_CASES).map(|_| (rng.next_u64(), rng.next_u64() as u32, rng.next_u64() as u32)));
+    let mut input = Words::default();
+    for &(seed, stream, counter) in &keys {
+        [seed as u32, (seed >> 32) as u32, stream, counter]
+            .into_iter()
+            .for_each(|x| input.u(x));
+    }
+    let body = r#"
+fn probe(k: u32) {
+    let b = k * 4u;
+    let seed = vec2<u32>(input[b], input[b + 1u]);
+    let w = philox4x32(vec4<u32>(input[b + 3u], input[b + 2u], 0u, 0u), seed);
+    let o = k * 5u;
+    output[o] = w.x;
+    output[o + 1u] = w.y;
+    output[o + 2u] = w.z;
+    output[o + 3u] = w.w;
+    fout(o + 4u, uniform(seed, input[b + 2u], input[b + 3u]));
+}
+"#;
+    let out = probe::run(&gpu, body, keys.len() as u32, &input.0, keys.len() * 5).expect("probe runs");
+    for (k, &(seed, stream, counter)) in keys.iter().enumerate() {
+        let want = philox4x32([counter, stream, 0, 0], [seed as u32, (seed >> 32) as u32]);
+        assert_eq!(&out[5 * k..5 * k + 4], &want, "case {k}: Philox words");
+        let u = uniform(seed, stream, counter);
+        assert_eq!(f32::from_bits(out[5 * k + 4]) as f64, u, "case {k}: U");
+    }
+    println!("counter_rng: {} keys, identical", keys.len());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bonds: shared inputs. Constants come from (E_b, G_b, d_b, L₀); the WGSL side rebuilds them
+// with bond_constants, the twin of BondConstants::new.
+
+use dembpm_solver::model::bond_frame::{
+    assemble, bond_kinematics, rotate_onto, update_springs, BondConstants, BondKinematics, BondLoads,
+    BondSprings, LawResult, Trial,
+};
+
+#[derive(Clone, Copy, Debug)]
+struct BondInputs {
+    youngs: f64,
+    shear_modulus: f64,
+    diameter: f64,
+    length0: f64,
+}
+
+impl BondInputs {
+    fn random(rng: &mut SplitMix64) -> Self {
+        let youngs = r32(log_uniform(rng, 1e8, 5e9));
+        let nu = rng.range(0.2, 0.35);
+        let diameter = r32(log_uniform(rng, 5e-5, 2e-3));
+        BondInputs {
+            youngs,
+            shear_modulus: r32(youngs / (2.0 * (1.0 + nu))),
+            diameter,
+            length0: r32(diameter * rng.range(0.8, 1.5)),
+        }
+    }
+
+    fn constants(&self) -> BondConstants {
+        BondConstants::new(self.youngs, self.shear_modulus, self.diameter, self.length0)
+    }
+
+    fn encode(&self, w: &mut Words) {
+        [self.youngs, self.shear_modulus, self.diameter, self.length0]
+            .into_iter()
+            .for_each(|x| w.f(x));
+    }
+}
+
+/// Springs loaded to about `level` times `stress` in every mode.
+fn random_springs(rng: &mut SplitMix64, c: &BondConstants, n: DVec3, stress: f64, level: f64) -> BondSprings {
+    let s = &c.section;
+    let normal_part = |v: DVec3| v - v.dot(n) * n;
+    BondSprings {
+        shear: v32(normal_part(rng.unit_vector()) * rng.range(0.0, level) * stress * s.area / c.k_t),
+        torsion: v32(n * rng.range(-level, level) * stress * s.polar / (0.5 * s.diameter)),
+        bending: v32(
+            normal_part(rng.unit_vector()) * rng.range(0.0, level) * stress * s.inertia / (0.5 * s.diameter),
+        ),
+    }
+}
+
+/// WGSL helpers shared by the bond probes.
+const BOND_WGSL: &str = r#"
+fn constants_at(b: u32) -> BondConstants {
+    return bond_constants(fin(b), fin(b + 1u), fin(b + 2u), fin(b + 3u));
+}
+
+fn springs_at(b: u32) -> BondSprings {
+    return BondSprings(vin(b), vin(b + 3u), vin(b + 6u));
+}
+
+// 19 words
+fn write_law(o: u32, r: LawResult) {
+    fout(o, r.loads.f_n);
+    vout(o + 1u, r.loads.f_t);
+    vout(o + 4u, r.loads.m_tor);
+    vout(o + 7u, r.loads.m_bend);
+    vout(o + 10u, r.shear);
+    fout(o + 13u, r.plastic_strain);
+    output[o + 14u] = r.failure.failed;
+    output[o + 15u] = r.failure.mode;
+    fout(o + 16u, r.failure.ratio);
+    output[o + 17u] = r.cracks;
+    fout(o + 18u, r.released);
+}
+"#;
+
+const LAW_OUT: usize = 19;
+
+fn encode_trial(w: &mut Words, t: &Trial) {
+    w.f(t.strain);
+    w.f(t.plastic_strain);
+    w.v(t.springs.shear);
+    w.v(t.springs.torsion);
+    w.v(t.springs.bending);
+}
+
+/// Failure mode code of the device (shader::FAILURE_MODES index).
+fn mode_code(m: dembpm_solver::scene::FailureMode) -> u32 {
+    dembpm_solver::gpu::shader::FAILURE_MODES
+        .iter()
+        .position(|x| *x == m)
+        .expect("every mode has a code") as u32
+}
+
+/// Compares a law's result; loads on their own scale (force on E_bA·max(|ε|, |ε_p|) + k_t|ξ|,
+/// moments on their spring values), energies on the energy scale. Returns the worst error.
+fn compare_law(k: usize, want: &LawResult, out: &[u32], o: usize, c: &BondConstants, t: &Trial) -> f64 {
+    let f_scale = c.youngs * c.section.area * t.strain.abs().max(t.plastic_strain.abs())
+        + c.k_t * t.springs.shear.length();
+    let m_scale = t.springs.torsion.length() + t.springs.bending.length();
+    let e_scale = 0.5 * (f_scale * f_scale / c.k_n + c.k_t * t.springs.shear.length_squared());
+    assert_eq!(
+        out[o + 14] != 0,
+        want.failure.is_some(),
+        "case {k}: failure differs; Rust {want:?}"
+    );
+    assert_eq!(out[o + 17], want.cracks, "case {k}: cracks differ; Rust {want:?}");
+    if let Some(f) = want.failure {
+        assert_eq!(out[o + 15], mode_code(f.mode), "case {k}: failure mode");
+    }
+    let errs = [
+        (get(out, o) - want.loads.f_n).abs() / f_scale.max(1e-300),
+        (get3(out, o + 1) - want.loads.f_t).length() / f_scale.max(1e-300),
+        (get3(out, o + 4) - want.loads.m_tor).length() / m_scale.max(1e-300),
+        (get3(out, o + 7) - want.loads.m_bend).length() / m_scale.max(1e-300),
+        (get3(out, o + 10) - want.shear).length() / (t.springs.shear.length()).max(1e-300),
+        (get(out, o + 13) - want.plastic_strain).abs()
+            / t.strain.abs().max(t.plastic_strain.abs()).max(1e-300),
+        want.failure
+            .map_or(0.0, |f| (get(out, o + 16) - f.ratio).abs() / f.ratio),
+        (get(out, o + 18) - want.released).abs() / e_scale.max(1e-300),
+    ];
+    let e = errs.iter().cloned().fold(0.0, f64::max);
+    assert!(e < GATE, "case {k}: errors {errs:?}; Rust {want:?}");
+    e
+}
+
+/// True if a relative nudge of the strain by ±1e-5 changes the law's decisions.
+fn law_near_threshold(law: impl Fn(&Trial) -> LawResult, t: &Trial) -> bool {
+    let key = |r: &LawResult| (r.failure.map(|f| f.mode), r.cracks);
+    let base = key(&law(t));
+    [1.0 + 1e-5, 1.0 - 1e-5].iter().any(|f| {
+        let mut n = *t;
+        n.strain *= f;
+        n.springs.shear *= f;
+        key(&law(&n)) != base
+    })
+}
+
+/// Runs a law over random trials on both sides: `limits` encodes the law's parameters after the
+/// constants and the trial, `wgsl` is the call of the law.
+fn law_agrees(
+    name: &str,
+    seed: u64,
+    strength: f64,
+    call: &str,
+    params: &dyn Fn(&mut Words),
+    law: &dyn Fn(&Trial, &BondConstants) -> LawResult,
+) {
+    let Some(gpu) = device(name) else { return };
+    let mut rng = SplitMix64::new(seed);
+    let mut cases = Vec::new();
+    for _ in 0..RANDOM_CASES {
+        let b = BondInputs::random(&mut rng);
+        let c = b.constants();
+        let n = rng.unit_vector();
+        let level = rng.range(0.0, 2.0);
+        let strain = r32(rng.range(-level, level) * strength / b.youngs);
+        let plastic = if rng.uniform() < 0.5 {
+            0.0
+        } else {
+            r32(strain * rng.range(-0.5, 1.0))
+        };
+        let t = Trial {
+            strain,
+            plastic_strain: plastic,
+            springs: random_springs(&mut rng, &c, n, strength, level),
+        };
+        cases.push((b, t));
+    }
+    let mut input = Words::default();
+    for (b, t) in &cases {
+        b.encode(&mut input);
+        encode_trial(&mut input, t);
+        params(&mut input);
+    }
+    let per = input.0.len() / cases.len();
+    let body = format!(
+        "{BOND_WGSL}\nfn probe(k: u32) {{\n    let b = k * {per}u;\n    let c = constants_at(b);\n    let t = Trial(fin(b + 4u), fin(b + 5u), springs_at(b + 6u));\n    let p = b + 15u;\n    write_law(k * {LAW_OUT}u, {call});\n}}\n"
+    );
+    let out =
+        probe::run(&gpu, &body, cases.len() as u32, &input.0, cases.len() * LAW_OUT).expect("probe runs");
+    let (mut worst, mut skipped, mut failed) = (0.0f64, 0, 0);
+    for (k, (b, t)) in cases.iter().enumerate() {
+        let c = b.constants();
+        if law_near_threshold(|t| law(t, &c), t) {
+            skipped += 1;
+            continue;
+        }
+        let want = law(t, &c);
+        failed += want.failure.is_some() as usize;
+        worst = worst.max(compare_law(k, &want, &out, k * LAW_OUT, &c, t));
+    }
+    println!("{name}: {} cases ({failed} failing), worst relative error {worst:.2e}, {skipped} near a threshold skipped", cases.len());
+    assert!(skipped * 50 < cases.len());
+    assert!(failed > 0 && failed < cases.len(), "both outcomes occur");
+}
+
+#[test]
+fn bond_elastic_agrees() {
+    use dembpm_solver::model::bond_elastic::bond_elastic;
+    let (sigma, tau) = (5e6, 3e6);
+    law_agrees(
+        "bond_elastic_agrees",
+        0xe1a5,
+        sigma,
+        "bond_elastic(fin(p), fin(p + 1u), t, c)",
+        &|w| {
+            w.f(sigma);
+            w.f(tau);
+        },
+        &|t, c| bond_elastic(r32(sigma), r32(tau), t, c),
+    );
+}
+
+#[test]
+fn bond_elastoplastic_agrees() {
+    use dembpm_solver::model::bond_elastoplastic::{bond_elastoplastic, PlasticLimits};
+    let y = 2e6;
+    let limits = |cap: bool| PlasticLimits {
+        yield_stress: y,
+        compression_ratio: 1.5,
+        breakage_strain: r32(3.0 * y / 1e9),
+        compression_breakage_strain: Some(r32(4.0 * y / 1e9)),
+        shear_cap: cap,
+    };
+    for cap in [false, true] {
+        let l = limits(cap);
+        law_agrees(
+            "bond_elastoplastic_agrees",
+            0xe1a50 + cap as u64,
+            y,
+            "bond_elastoplastic(PlasticLimits(fin(p), fin(p + 1u), fin(p + 2u), fin(p + 3u), input[p + 4u]), t, c)",
+            &|w| {
+                [l.yield_stress, l.compression_ratio, l.breakage_strain, l.compression_breakage_strain.unwrap_or(0.0)].into_iter().for_each(|x| w.f(x));
+                w.u(l.shear_cap as u32);
+            },
+            &|t, c| bond_elastoplastic(&l, t, c),
+        );
+    }
+}
+
+#[test]
+fn bond_microcracking_agrees() {
+    use dembpm_solver::model::bond_microcracking::{bond_microcracking, CrackLimits, CrackStream};
+    let y = 1e6;
+    let limits = CrackLimits {
+        yield_stress: y,
+        compression_ratio: 2.0,
+        shear_yield_stress: 0.8e6,
+        weakening: 0.7,
+        breakage_strain: r32(3.0 * y / 1e9),
+    };
+    let stream = CrackStream {
+        seed: 0x1234_5678_9abc_def0,
+        bond: 17,
+        events: 5,
+    };
+    law_agrees(
+        "bond_microcracking_agrees",
+        0xc2ac,
+        y,
+        "bond_microcracking(CrackLimits(fin(p), fin(p + 1u), fin(p + 2u), fin(p + 3u), fin(p + 4u)), CrackStream(vec2<u32>(input[p + 5u], input[p + 6u]), input[p + 7u], input[p + 8u]), t, c)",
+        &|w| {
+            let l = &limits;
+            [l.yield_stress, l.compression_ratio, l.shear_yield_stress, l.weakening, l.breakage_strain].into_iter().for_each(|x| w.f(x));
+            [stream.seed as u32, (stream.seed >> 32) as u32, stream.bond, stream.events].into_iter().for_each(|x| w.u(x));
+        },
+        &|t, c| bond_microcracking(&limits, &stream, t, c),
+    );
+}
+
+/// Random relative motion of a bond of length about L₀ along `n`: velocities up to 1 m/s, spins
+/// up to 1 m/s over L₀, Δt such that a step moves a small fraction of L₀.
+struct Motion {
+    d: DVec3,
+    v_a: DVec3,
+    w_a: DVec3,
+    v_b: DVec3,
+    w_b: DVec3,
+    dt: f64,
+}
+
+impl Motion {
+    fn random(rng: &mut SplitMix64, n: DVec3, length0: f64, strain: f64) -> Self {
+        let speed = log_uniform(rng, 1e-4, 1.0);
+        let spin = speed / length0;
+        Motion {
+            d: v32(n * length0 * (1.0 + strain)),
+            v_a: v32(rng.unit_vector() * speed * rng.uniform()),
+            w_a: v32(rng.unit_vector() * spin * rng.uniform()),
+            v_b: v32(rng.unit_vector() * speed * rng.uniform()),
+            w_b: v32(rng.unit_vector() * spin * rng.uniform()),
+            dt: r32(length0 * log_uniform(rng, 1e-8, 1e-4) / speed),
+        }
+    }
+
+    fn encode(&self, w: &mut Words) {
+        [self.d, self.v_a, self.w_a, self.v_b, self.w_b]
+            .into_iter()
+            .for_each(|v| w.v(v));
+        w.f(self.dt);
+    }
+
+    fn kinematics(&self, dt: f64) -> BondKinematics {
+        bond_kinematics(DVec3::ZERO, self.v_a, self.w_a, self.d, self.v_b, self.w_b, dt)
+    }
+}
+
+/// rotate_onto, bond_kinematics, update_springs and assemble of bond_frame.rs.
+#[test]
+fn bond_frame_agrees() {
+    let Some(gpu) = device("bond_frame_agrees") else {
+        return;
+    };
+    let mut rng = SplitMix64::new(0xf4a3e);
+    struct Case {
+        b: BondInputs,
+        m: Motion,
+        old: BondSprings,
+        axis_old: DVec3,
+        loads: BondLoads,
+        rot: [DVec3; 3],
+    }
+    let mut cases = Vec::new();
+    for k in 0..RANDOM_CASES {
+        let b = BondInputs::random(&mut rng);
+        let c = b.constants();
+        let n = rng.unit_vector();
+        let strain = rng.range(-1e-2, 1e-2);
+        let m = Motion::random(&mut rng, n, b.length0, strain);
+        // The stored axis of the last step: within a small turn of the current one.
+        let axis_old = v32((n + rng.unit_vector() * log_uniform(&mut rng, 1e-9, 1e-2)).normalize());
+        let old = random_springs(&mut rng, &c, axis_old, 1e6, 1.0);
+        let loads = BondLoads {
+            f_n: r32(rng.range(-1.0, 1.0)),
+            f_t: v32(rng.unit_vector()),
+            m_tor: v32(rng.unit_vector() * 1e-4),
+            m_bend: v32(rng.unit_vector() * 1e-4),
+        };
+        // Rotations: random, identity, reversal (about a coordinate axis, whose length is 1 in
+        // f32 and f64 alike: a reversal is a half turn about an arbitrary normal, so both sides
+        // must see the same exact reversal to agree), and a tiny turn.
+        let mut from = v32(rng.unit_vector());
+        let to = match k % 4 {
+            0 => v32(rng.unit_vector()),
+            1 => from,
+            2 => {
+                from = [DVec3::X, DVec3::Y, -DVec3::Z][k / 4 % 3];
+                -from
+            }
+            _ => v32((from + rng.unit_vector() * 1e-4).normalize()),
+        };
+        cases.push(Case {
+            b,
+            m,
+            old,
+            axis_old,
+            loads,
+            rot: [v32(rng.unit_vector()), from, to],
+        });
+    }
+    let mut input = Words::default();
+    for c in &cases {
+        c.b.encode(&mut input);
+        c.m.encode(&mut input);
+        [c.old.shear, c.old.torsion, c.old.bending, c.axis_old]
+            .into_iter()
+            .for_each(|v| input.v(v));
+        input.f(c.loads.f_n);
+        [c.loads.f_t, c.loads.m_tor, c.loads.m_bend]
+            .into_iter()
+            .for_each(|v| input.v(v));
+        c.rot.into_iter().for_each(|v| input.v(v));
+    }
+    let per = input.0.len() / cases.len();
+    let body = format!(
+        "{BOND_WGSL}
+fn probe(k: u32) {{
+    let b = k * {per}u;
+    let c = constants_at(b);
+    let kin = bond_kinematics(vin(b + 4u), vin(b + 7u), vin(b + 10u), vin(b + 13u), vin(b + 16u), fin(b + 19u));
+    let springs = update_springs(springs_at(b + 20u), vin(b + 29u), kin, c, fin(b + 19u));
+    let loads = BondLoads(fin(b + 32u), vin(b + 33u), vin(b + 36u), vin(b + 39u));
+    let f = assemble(loads, kin.n, kin.length);
+    let o = k * 34u;
+    vout(o, kin.n);
+    fout(o + 3u, kin.length);
+    vout(o + 4u, kin.n_mid);
+    vout(o + 7u, kin.v_rel);
+    vout(o + 10u, kin.w_rel);
+    vout(o + 13u, springs.shear);
+    vout(o + 16u, springs.torsion);
+    vout(o + 19u, springs.bending);
+    vout(o + 22u, f.force_on_a);
+    vout(o + 25u, f.torque_on_a);
+    vout(o + 28u, f.torque_on_b);
+    vout(o + 31u, rotate_onto(vin(b + 42u), vin(b + 45u), vin(b + 48u)));
+}}
+"
+    );
+    let out = probe::run(&gpu, &body, cases.len() as u32, &input.0, cases.len() * 34).expect("probe runs");
+    let mut worst: f64 = 0.0;
+    for (k, cs) in cases.iter().enumerate() {
+        let o = k * 34;
+        let c = cs.b.constants();
+        let kin = cs.m.kinematics(cs.m.dt);
+        let springs = update_springs(&cs.old, cs.axis_old, &kin, &c, cs.m.dt);
+        let f = assemble(&cs.loads, kin.n, kin.length);
+        let rot = rotate_onto(cs.rot[0], cs.rot[1], cs.rot[2]);
+        let v_scale =
+            cs.m.v_a.length() + cs.m.v_b.length() + kin.length * (cs.m.w_a.length() + cs.m.w_b.length());
+        // Springs on their size plus this step's increments.
+        let dt = cs.m.dt;
+        let xi_scale = cs.old.shear.length() + v_scale * dt;
+        let m_scale = cs.old.torsion.length()
+            + cs.old.bending.length()
+            + (c.k_tor + c.k_bend) * kin.w_rel.length() * dt;
+        let l_scale = cs.loads.f_n.abs() + cs.loads.f_t.length();
+        let t_scale = l_scale * kin.length + cs.loads.m_tor.length() + cs.loads.m_bend.length();
+        let errs = [
+            rel(get3(&out, o), kin.n, 0.0),
+            (get(&out, o + 3) - kin.length).abs() / kin.length,
+            rel(get3(&out, o + 4), kin.n_mid, 0.0),
+            (get3(&out, o + 7) - kin.v_rel).length() / v_scale,
+            rel(get3(&out, o + 10), kin.w_rel, 1e-3 * kin.w_rel.length()),
+            (get3(&out, o + 13) - springs.shear).length() / xi_scale,
+            (get3(&out, o + 16) - springs.torsion).length() / m_scale,
+            (get3(&out, o + 19) - springs.bending).length() / m_scale,
+            (get3(&out, o + 22) - f.force_on_a).length() / l_scale,
+            (get3(&out, o + 25) - f.torque_on_a).length() / t_scale,
+            (get3(&out, o + 28) - f.torque_on_b).length() / t_scale,
+            (get3(&out, o + 31) - rot).length() / cs.rot[0].length(),
+        ];
+        let e = errs.iter().cloned().fold(0.0, f64::max);
+        assert!(e < GATE, "case {k}: errors {errs:?}");
+        worst = worst.max(e);
+    }
+    println!(
+        "bond_frame: {} cases, worst relative error {worst:.2e}",
+        cases.len()
+    );
+}
+
+#[test]
+fn bond_damping_agrees() {
+    use dembpm_solver::model::bond_damping::bond_damping;
+    let Some(gpu) = device("bond_damping_agrees") else {
+        return;
+    };
+    let mut rng = SplitMix64::new(0xda3b);
+    let mut cases = Vec::new();
+    for _ in 0..RANDOM_CASES {
+        let b = BondInputs::random(&mut rng);
+        let (n, strain) = (rng.unit_vector(), rng.range(-1e-2, 1e-2));
+        let m = Motion::random(&mut rng, n, b.length0, strain);
+        let mass = r32(log_uniform(&mut rng, 1e-9, 1e-3));
+        let inertia = r32(mass * b.length0 * b.length0 * 0.1);
+        cases.push((b, m, r32(rng.range(0.0, 1.0)), mass, inertia));
+    }
+    let mut input = Words::default();
+    for (b, m, zeta, mass, inertia) in &cases {
+        b.encode(&mut input);
+        m.encode(&mut input);
+        [*zeta, *mass, *inertia].into_iter().for_each(|x| input.f(x));
+    }
+    let per = input.0.len() / cases.len();
+    let body = format!(
+        "{BOND_WGSL}
+fn probe(k: u32) {{
+    let b = k * {per}u;
+    let kin = bond_kinematics(vin(b + 4u), vin(b + 7u), vin(b + 10u), vin(b + 13u), vin(b + 16u), fin(b + 19u));
+    let l = bond_damping(fin(b + 20u), kin, constants_at(b), fin(b + 21u), fin(b + 22u));
+    let o = k * 10u;
+    fout(o, l.f_n);
+    vout(o + 1u, l.f_t);
+    vout(o + 4u, l.m_tor);
+    vout(o + 7u, l.m_bend);
+}}
+"
+    );
+    let out = probe::run(&gpu, &body, cases.len() as u32, &input.0, cases.len() * 10).expect("probe runs");
+    let mut worst: f64 = 0.0;
+    for (k, (b, m, zeta, mass, inertia)) in cases.iter().enumerate() {
+        let c = b.constants();
+        let kin = m.kinematics(m.dt);
+        let want = bond_damping(*zeta, &kin, &c, *mass, *inertia);
+        let o = k * 10;
+        let f_scale = want.f_n.abs() + want.f_t.length() + 1e-300;
+        let m_scale = want.m_tor.length() + want.m_bend.length() + 1e-300;
+        let errs = [
+            (get(&out, o) - want.f_n).abs() / f_scale,
+            (get3(&out, o + 1) - want.f_t).length() / f_scale,
+            (get3(&out, o + 4) - want.m_tor).length() / m_scale,
+            (get3(&out, o + 7) - want.m_bend).length() / m_scale,
+        ];
+        let e = errs.iter().cloned().fold(0.0, f64::max);
+        assert!(e < GATE, "case {k}: errors {errs:?}");
+        worst = worst.max(e);
+    }
+    println!(
+        "bond_damping: {} cases, worst relative error {worst:.2e}",
+        cases.len()
+    );
+}
+
+/// The whole step of bond_step.rs, every law, with and without damping, first and later steps.
+#[test]
+fn bond_step_agrees() {
+    use dembpm_solver::gpu::layout::BondModel as DeviceModel;
+    use dembpm_solver::model::bond_step::{bond_step, BondEnds, BondState};
+    use dembpm_solver::scene::{BondLaw, BondModel};
+    let Some(gpu) = device("bond_step_agrees") else {
+        return;
+    };
+    let mut rng = SplitMix64::new(0x57e9);
+    struct Case {
+        model: BondModel,
+        b: BondInputs,
+        m: Motion,
+        ends: BondEnds,
+        state: BondState,
+        seed: u64,
+        id: u32,
+    }
+    let mut cases = Vec::new();
+    for k in 0..RANDOM_CASES {
+        let y = 1e6;
+        let law = match k % 3 {
+            0 => BondLaw::Elastic {
+                tensile_strength: 5e6,
+                shear_strength: 3e6,
+            },
+            1 => BondLaw::Elastoplastic {
+                yield_stress: y,
+                compression_ratio: 1.5,
+                breakage_strain: 3e-3,
+                compression_breakage_strain: Some(4e-3),
+                shear_cap: k % 2 == 0,
+            },
+            _ => BondLaw::Microcracking {
+                yield_stress: y,
+                compression_ratio: 1.0,
+                shear_yield_stress: 0.8e6,
+                weakening: 0.8,
+                breakage_strain: 3e-3,
+            },
+        };
+        let b = BondInputs::random(&mut rng);
+        let model = BondModel {
+            youngs: b.youngs,
+            poisson: r32(b.youngs / (2.0 * b.shear_modulus) - 1.0),
+            law,
+            damping: if rng.uniform() < 0.5 {
+                0.0
+            } else {
+                r32(rng.range(0.0, 0.5))
+            },
+        };
+        let b = BondInputs {
+            shear_modulus: model.shear_modulus(),
+            ..b
+        };
+        let c = b.constants();
+        let n = rng.unit_vector();
+        let strain = rng.range(-4e-3, 4e-3);
+        let m = Motion::random(&mut rng, n, b.length0, strain);
+        let mass = |rng: &mut SplitMix64| r32(log_uniform(rng, 1e-9, 1e-4));
+        let (m_a, m_b) = (mass(&mut rng), mass(&mut rng));
+        let ends = BondEnds {
+            x_a: DVec3::ZERO,
+            v_a: m.v_a,
+            w_a: m.w_a,
+            m_a,
+            i_a: r32(0.1 * m_a * b.length0 * b.length0),
+            x_b: m.d,
+            v_b: m.v_b,
+            w_b: m.w_b,
+            m_b,
+            i_b: r32(0.1 * m_b * b.length0 * b.length0),
+        };
+        let axis = v32((n + rng.unit_vector() * log_uniform(&mut rng, 1e-9, 1e-3)).normalize());
+        let level = rng.range(0.0, 1.5);
+        let state = BondState {
+            axis,
+            springs: random_springs(&mut rng, &c, axis, y, level),
+            plastic_strain: if rng.uniform() < 0.5 {
+                0.0
+            } else {
+                r32(rng.range(-1e-3, 1e-3))
+            },
+            events: (rng.next_u64() % 10) as u32,
+            evaluated: rng.uniform() < 0.8,
+        };
+        cases.push(Case {
+            model,
+            b,
+            m,
+            ends,
+            state,
+            seed: rng.next_u64(),
+            id: (rng.next_u64() % 1000) as u32,
+        });
+    }
+    let mut input = Words::default();
+    for cs in &cases {
+        let dm = DeviceModel::from(&cs.model);
+        [dm.youngs, dm.poisson, dm.damping]
+            .into_iter()
+            .for_each(|x| input.f(x as f64));
+        input.u(dm.law);
+        [
+            dm.tensile_strength,
+            dm.shear_strength,
+            dm.yield_stress,
+            dm.compression_ratio,
+            dm.shear_yield_stress,
+            dm.weakening,
+            dm.breakage_strain,
+            dm.compression_breakage_strain,
+        ]
+        .into_iter()
+        .for_each(|x| input.f(x as f64));
+        input.u(dm.shear_cap);
+        input.f(cs.b.diameter);
+        input.f(cs.b.length0);
+        input.u(cs.id);
+        let e = &cs.ends;
+        input.v(cs.m.d);
+        // The stretch as the bond pass delivers it: L − L₀ to f32 precision of the stretch itself.
+        input.f(cs.m.d.length() - cs.b.length0);
+        [e.v_a, e.w_a].into_iter().for_each(|v| input.v(v));
+        input.f(e.m_a);
+        input.f(e.i_a);
+        [e.v_b, e.w_b].into_iter().for_each(|v| input.v(v));
+        input.f(e.m_b);
+        input.f(e.i_b);
+        let s = &cs.state;
+        [s.axis, s.springs.shear, s.springs.torsion, s.springs.bending]
+            .into_iter()
+            .for_each(|v| input.v(v));
+        input.f(s.plastic_strain);
+        input.u(s.events);
+        input.u(s.evaluated as u32);
+        input.f(cs.m.dt);
+        input.u(cs.seed as u32);
+        input.u((cs.seed >> 32) as u32);
+    }
+    let per = input.0.len() / cases.len();
+    let body = format!(
+        "
+fn probe(k: u32) {{
+    let b = k * {per}u;
+    let model = BondModel(fin(b), fin(b + 1u), fin(b + 2u), input[b + 3u], fin(b + 4u), fin(b + 5u), fin(b + 6u), fin(b + 7u), fin(b + 8u), fin(b + 9u), fin(b + 10u), fin(b + 11u), input[b + 12u]);
+    let c = bond_constants(model.youngs, bond_shear_modulus(model), fin(b + 13u), fin(b + 14u));
+    let e = BondEnds(vin(b + 16u), fin(b + 19u), vin(b + 20u), vin(b + 23u), fin(b + 26u), fin(b + 27u), vin(b + 28u), vin(b + 31u), fin(b + 34u), fin(b + 35u));
+    let st = BondState(vin(b + 36u), BondSprings(vin(b + 39u), vin(b + 42u), vin(b + 45u)), fin(b + 48u), input[b + 49u], input[b + 50u]);
+    let r = bond_step(model, c, input[b + 15u], e, st, fin(b + 51u), vec2<u32>(input[b + 52u], input[b + 53u]));
+    let o = k * 28u;
+    vout(o, r.forces.force_on_a);
+    vout(o + 3u, r.forces.torque_on_a);
+    vout(o + 6u, r.forces.torque_on_b);
+    vout(o + 9u, r.state.axis);
+    vout(o + 12u, r.state.springs.shear);
+    vout(o + 15u, r.state.springs.torsion);
+    vout(o + 18u, r.state.springs.bending);
+    fout(o + 21u, r.state.plastic_strain);
+    output[o + 22u] = r.state.events;
+    output[o + 23u] = r.failure.failed;
+    output[o + 24u] = r.failure.mode;
+    fout(o + 25u, r.failure.ratio);
+    output[o + 26u] = r.cracks;
+    fout(o + 27u, r.released);
+}}
+"
+    );
+    let out = probe::run(&gpu, &body, cases.len() as u32, &input.0, cases.len() * 28).expect("probe runs");
+    let (mut worst, mut skipped, mut broken, mut cracked) = (0.0f64, 0, 0, 0);
+    for (k, cs) in cases.iter().enumerate() {
+        let c = cs.b.constants();
+        let run = |ends: &BondEnds| bond_step(&cs.model, &c, cs.id, ends, &cs.state, cs.m.dt, cs.seed);
+        let want = run(&cs.ends);
+        let decision = |r: &dembpm_solver::model::bond_step::BondStep| (r.failure.map(|f| f.mode), r.cracks);
+        let near = [1.0 + 1e-5, 1.0 - 1e-5].iter().any(|f| {
+            let mut e = cs.ends;
+            e.x_b = cs.m.d * *f;
+            decision(&run(&e)) != decision(&want)
+        });
+        if near {
+            skipped += 1;
+            continue;
+        }
+        let o = k * 28;
+        assert_eq!(
+            out[o + 23] != 0,
+            want.failure.is_some(),
+            "case {k}: failure differs: Rust {want:?}"
+        );
+        assert_eq!(
+            (out[o + 26], out[o + 22]),
+            (want.cracks, want.state.events),
+            "case {k}: cracks differ"
+        );
+        if let Some(f) = want.failure {
+            assert_eq!(out[o + 24], mode_code(f.mode));
+            broken += 1;
+        }
+        cracked += (want.cracks > 0) as usize;
+        let loads = BondLoads::elastic(
+            cs.ends.x_b.length() / c.length0 - 1.0,
+            cs.state.plastic_strain,
+            &want.state.springs,
+            &c,
+        );
+        let f_scale = loads.f_n.abs() + loads.f_t.length() + c.k_n * c.length0 * 1e-6;
+        let xi_scale = cs.state.springs.shear.length()
+            + (cs.m.v_a.length() + cs.m.v_b.length() + c.length0 * (cs.m.w_a.length() + cs.m.w_b.length()))
+                * cs.m.dt;
+        let m_scale =
+            cs.state.springs.torsion.length() + cs.state.springs.bending.length() + c.length0 * f_scale;
+        let t_scale = f_scale * c.length0 + m_scale;
+        let errs = [
+            (get3(&out, o) - want.forces.force_on_a).length() / f_scale,
+            (get3(&out, o + 3) - want.forces.torque_on_a).length() / t_scale,
+            (get3(&out, o + 6) - want.forces.torque_on_b).length() / t_scale,
+            (get3(&out, o + 9) - want.state.axis).length(),
+            (get3(&out, o + 12) - want.state.springs.shear).length() / xi_scale,
+            (get3(&out, o + 15) - want.state.springs.torsion).length() / m_scale,
+            (get3(&out, o + 18) - want.state.springs.bending).length() / m_scale,
+            (get(&out, o + 21) - want.state.plastic_strain).abs() / 1e-3,
+            want.failure
+                .map_or(0.0, |f| (get(&out, o + 25) - f.ratio).abs() / f.ratio),
+            (get(&out, o + 27) - want.released).abs()
+                / (0.5 * f_scale * f_scale / c.k_n + 0.5 * c.k_t * xi_scale * xi_scale),
+        ];
+        let e = errs.iter().cloned().fold(0.0, f64::max);
+        assert!(e < GATE, "case {k}: errors {errs:?}; Rust {want:?}");
+        worst = worst.max(e);
+    }
+    println!("bond_step: {} cases ({broken} breaking, {cracked} cracking), worst relative error {worst:.2e}, {skipped} near a threshold skipped", cases.len());
+    assert!(skipped * 50 < cases.len() && broken > 0 && cracked > 0);
 }

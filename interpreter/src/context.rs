@@ -33,7 +33,13 @@ struct Record {
 
 impl RunContext {
     pub fn new(script: Option<PathBuf>, out_dir: PathBuf, args: Map, backend: BackendKind) -> Arc<Self> {
-        Arc::new(RunContext { script, out_dir, args, backend, record: Mutex::default() })
+        Arc::new(RunContext {
+            script,
+            out_dir,
+            args,
+            backend,
+            record: Mutex::default(),
+        })
     }
 
     /// The run of the engine that is calling.
@@ -50,8 +56,12 @@ impl RunContext {
 
     /// `name` inside the output folder, which is created on first use.
     pub fn out_path(&self, name: &str) -> ScriptResult<PathBuf> {
-        std::fs::create_dir_all(&self.out_dir)
-            .map_err(|e| script_error(format!("cannot create output folder {}: {e}", self.out_dir.display())))?;
+        std::fs::create_dir_all(&self.out_dir).map_err(|e| {
+            script_error(format!(
+                "cannot create output folder {}: {e}",
+                self.out_dir.display()
+            ))
+        })?;
         Ok(self.out_dir.join(name))
     }
 
@@ -60,6 +70,10 @@ impl RunContext {
         if !r.outputs.iter().any(|p| p == path) {
             r.outputs.push(path.to_path_buf());
         }
+    }
+
+    pub fn wrote_nothing(&self) -> bool {
+        self.record().outputs.is_empty()
     }
 
     pub fn used_seed(&self, seed: u64) {
@@ -87,7 +101,12 @@ impl RunContext {
         let name = stem
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
-            .ok_or_else(|| format!("save_vtk: `{}` has no file name", stem.display()))?;
+            .ok_or_else(|| {
+                format!(
+                    "`{}` has no file name to name the VTK frames after",
+                    stem.display()
+                )
+            })?;
         let mut r = self.record();
         let key = folder.join(format!("{name}.pvd"));
         if !r.vtk.contains_key(&key) {

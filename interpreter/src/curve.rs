@@ -20,15 +20,27 @@ impl Curve {
 
     pub fn named(x: Vec<f64>, y: Vec<f64>, x_name: &str, y_name: &str) -> Result<Self, String> {
         if x.len() != y.len() {
-            return Err(format!("x has {} values and y has {}: they must be equally long", x.len(), y.len()));
+            return Err(format!(
+                "x has {} values and y has {}: they must be equally long",
+                x.len(),
+                y.len()
+            ));
         }
         if x.is_empty() {
             return Err("a curve needs at least one point".into());
         }
-        if let Some(k) = x.iter().zip(&y).position(|(a, b)| !a.is_finite() || !b.is_finite()) {
+        if let Some(k) = x
+            .iter()
+            .zip(&y)
+            .position(|(a, b)| !a.is_finite() || !b.is_finite())
+        {
             return Err(format!("point {k} = ({}, {}) is not finite", x[k], y[k]));
         }
-        Ok(Curve { x, y, names: [x_name.to_string(), y_name.to_string()] })
+        Ok(Curve {
+            x,
+            y,
+            names: [x_name.to_string(), y_name.to_string()],
+        })
     }
 
     /// Interpolation needs x in order; equal neighbours (a vertical step) are allowed.
@@ -81,7 +93,13 @@ pub fn l2_distance(a: &Curve, b: &Curve, grid: &[f64]) -> Result<f64, String> {
         return Err("the grid is empty".into());
     }
     let (ra, rb) = (a.resample(grid)?, b.resample(grid)?);
-    Ok(ra.y.iter().zip(&rb.y).map(|(p, q)| (p - q) * (p - q)).sum::<f64>().sqrt())
+    Ok(ra
+        .y
+        .iter()
+        .zip(&rb.y)
+        .map(|(p, q)| (p - q) * (p - q))
+        .sum::<f64>()
+        .sqrt())
 }
 
 /// `n` evenly spaced values from `a` to `b`, both included.
@@ -121,8 +139,12 @@ mod tests {
 
     #[test]
     fn rejects_bad_input() {
-        assert!(Curve::new(vec![0.0], vec![]).unwrap_err().contains("equally long"));
-        assert!(Curve::new(vec![0.0, f64::NAN], vec![1.0, 2.0]).unwrap_err().contains("point 1"));
+        assert!(Curve::new(vec![0.0], vec![])
+            .unwrap_err()
+            .contains("equally long"));
+        assert!(Curve::new(vec![0.0, f64::NAN], vec![1.0, 2.0])
+            .unwrap_err()
+            .contains("point 1"));
         let back = c(&[0.0, 2.0, 1.0], &[0.0, 1.0, 2.0]);
         assert!(back.resample(&[0.5]).unwrap_err().contains("x[2] = 1 < x[1] = 2"));
         assert!(linspace(0.0, 1.0, 1).is_err());
@@ -130,6 +152,9 @@ mod tests {
 
     #[test]
     fn peak_is_the_first_maximum() {
-        assert_eq!(c(&[0.0, 1.0, 2.0, 3.0], &[1.0, 5.0, 5.0, 2.0]).peak(), (1, 1.0, 5.0));
+        assert_eq!(
+            c(&[0.0, 1.0, 2.0, 3.0], &[1.0, 5.0, 5.0, 2.0]).peak(),
+            (1, 1.0, 5.0)
+        );
     }
 }

@@ -10,7 +10,11 @@ use std::sync::Arc;
 
 pub fn build(run: Arc<RunContext>, library: Option<&Path>) -> Engine {
     let mut engine = Engine::new();
-    let script_dir = run.script.as_deref().and_then(Path::parent).filter(|d| !d.as_os_str().is_empty());
+    let script_dir = run
+        .script
+        .as_deref()
+        .and_then(Path::parent)
+        .filter(|d| !d.as_os_str().is_empty());
     engine.set_module_resolver(stdlib::resolver(script_dir, library));
     engine.set_default_tag(Dynamic::from(run));
     api::register(&mut engine);
@@ -28,15 +32,23 @@ pub fn names(engine: &Engine, library: Option<&Path>) -> Vec<String> {
         .gen_fn_signatures(false)
         .iter()
         .filter_map(|sig| sig.split('(').next())
-        .map(|name| name.trim_start_matches("get$").trim_start_matches("set$").to_string())
+        .map(|name| {
+            name.trim_start_matches("get$")
+                .trim_start_matches("set$")
+                .to_string()
+        })
         .filter(|name| is_name(name))
         .collect();
     names.extend(api::units::UNITS.iter().map(|(name, _)| name.to_string()));
     names.push("args".into());
     if let Some(lib) = library {
         for module in stdlib::modules(lib) {
-            let Ok(ast) = engine.compile_file(lib.join(format!("{module}.rhai"))) else { continue };
-            let public = ast.iter_functions().filter(|f| f.access == FnAccess::Public && is_name(f.name));
+            let Ok(ast) = engine.compile_file(lib.join(format!("{module}.rhai"))) else {
+                continue;
+            };
+            let public = ast
+                .iter_functions()
+                .filter(|f| f.access == FnAccess::Public && is_name(f.name));
             names.extend(public.map(|f| format!("{module}::{}", f.name)));
         }
     }

@@ -50,8 +50,9 @@ pub fn panic_message(payload: &(dyn Any + Send)) -> String {
     }
 }
 
-/// One message for the user (without an `error:` prefix): the innermost error first, then where it happened, innermost call
-/// level first, each as `at SOURCE line N, position M`. `script` names the main script.
+/// One message for the user (without an `error:` prefix): the innermost error first, then where it
+/// happened, innermost call level first, each as `at SOURCE line N, position M`. `script` names
+/// the main script.
 pub fn describe(err: &EvalAltResult, script: &str) -> String {
     // Outermost first: (function name, source of that function, position of the call).
     let mut calls: Vec<(&str, &str, Position)> = Vec::new();
@@ -108,14 +109,12 @@ fn message(err: &EvalAltResult) -> String {
     text.strip_prefix("Runtime error: ").unwrap_or(text).to_string()
 }
 
-/// Library modules are reported by file name: the full path adds nothing a user can act on.
+/// Sources are reported by file name: the full path of a library module adds nothing a user can
+/// act on.
 fn display_source(source: &str) -> String {
-    let path = std::path::Path::new(source);
-    match (path.file_name(), path.extension()) {
-        (Some(name), Some(_)) => name.to_string_lossy().into_owned(),
-        (Some(name), None) => format!("{}.rhai", name.to_string_lossy()),
-        _ => source.to_string(),
-    }
+    std::path::Path::new(source)
+        .file_name()
+        .map_or_else(|| source.to_string(), |n| n.to_string_lossy().into_owned())
 }
 
 fn function_label(name: &str) -> String {
@@ -123,5 +122,40 @@ fn function_label(name: &str) -> String {
         "a closure".to_string()
     } else {
         format!("function '{name}'")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rhai::Engine;
+
+    #[test]
+    fn describe_names_every_call_level_innermost_first() {
+        let engine = Engine::new();
+        let mut ast = engine
+            .compile("fn inner(x) {\n  throw `bad ${x}`;\n}\nfn outer() { inner(1) }\nouter();")
+            .unwrap();
+        ast.set_source("dir/main.rhai");
+        let err = engine.run_ast(&ast).unwrap_err();
+        let text = describe(&err, "dir/main.rhai");
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "bad 1");
+        assert!(
+            lines[1].starts_with("  at main.rhai line 2") && lines[1].ends_with("(in function 'inner')"),
+            "{text}"
+        );
+        assert!(
+            lines[2].starts_with("  at main.rhai line 4") && lines[2].ends_with("(in function 'outer')"),
+            "{text}"
+        );
+        assert!(lines[3].starts_with("  at main.rhai line 5"), "{text}");
+        assert_eq!(lines.len(), 4, "{text}");
+    }
+
+    #[test]
+    fn panics_in_library_calls_become_errors() {
+        let err = guarded::<()>(|| panic!("index out of range")).unwrap_err();
+        assert!(err.to_string().contains("internal error: index out of range"));
     }
 }

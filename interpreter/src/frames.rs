@@ -17,19 +17,43 @@ fn cloud(scene: &Scene) -> (DVec3, f64) {
         return (DVec3::ZERO, 1.0e-3);
     }
     let centre = p.position.iter().copied().sum::<DVec3>() / p.len() as f64;
-    let radius = (0..p.len()).map(|i| (p.position[i] - centre).length() + p.radius[i]).fold(0.0, f64::max);
+    let radius = (0..p.len())
+        .map(|i| (p.position[i] - centre).length() + p.radius[i])
+        .fold(0.0, f64::max);
     (centre, radius)
 }
 
 fn drawn(shape: &WallShape, centre: DVec3, radius: f64) -> Drawn {
     match *shape {
-        WallShape::Plate { point, normal, radius: Some(r) } => Drawn::Disk { center: point, normal, radius: r },
-        WallShape::Plate { point, normal, radius: None } => Drawn::Square {
+        WallShape::Plate {
+            point,
+            normal,
+            radius: Some(r),
+        } => Drawn::Disk {
+            center: point,
+            normal,
+            radius: r,
+        },
+        WallShape::Plate {
+            point,
+            normal,
+            radius: None,
+        } => Drawn::Square {
             center: centre - normal * normal.dot(centre - point),
             normal,
             half_size: PLATE_MARGIN * radius,
         },
-        WallShape::Cylinder { base, axis, radius, height } => Drawn::Cylinder { base, axis, radius, height },
+        WallShape::Cylinder {
+            base,
+            axis,
+            radius,
+            height,
+        } => Drawn::Cylinder {
+            base,
+            axis,
+            radius,
+            height,
+        },
     }
 }
 
@@ -49,13 +73,23 @@ pub fn write(series: &mut VtkSeries, scene: &Scene) -> Result<Vec<PathBuf>> {
     let pairs: Vec<(u32, u32)> = b.a.iter().copied().zip(b.b.iter().copied()).collect();
     let models: Vec<u32> = b.model.iter().map(|m| m.0).collect();
     let forces: Vec<f64> = b.force_on_a.iter().map(|f| f.length()).collect();
-    let bonds = BondFrame { positions: &p.position, pairs: &pairs, intact: &b.intact, model: &models, force: &forces, ..Default::default() };
+    let bonds = BondFrame {
+        positions: &p.position,
+        pairs: &pairs,
+        intact: &b.intact,
+        model: &models,
+        force: &forces,
+        ..Default::default()
+    };
     let (centre, radius) = cloud(scene);
     let walls: Vec<Wall> = scene
         .walls
         .iter()
         .enumerate()
-        .map(|(k, w)| Wall { id: k as u32, shape: drawn(&w.shape, centre, radius) })
+        .map(|(k, w)| Wall {
+            id: k as u32,
+            shape: drawn(&w.shape, centre, radius),
+        })
         .collect();
     series.write_frame(scene.time, &particles, (!b.is_empty()).then_some(&bonds), &walls)
 }

@@ -23,7 +23,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "dembpm", version, about = "DEM + bonded particle simulator for crushable granules")]
+#[command(
+    name = "dembpm",
+    version,
+    about = "DEM + bonded particle simulator for crushable granules"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -15,7 +15,10 @@ use std::any::Any;
 
 /// A Rhai number (integer or float) as f64.
 pub fn as_number(value: &Dynamic) -> Option<f64> {
-    value.as_float().ok().or_else(|| value.as_int().ok().map(|i| i as f64))
+    value
+        .as_float()
+        .ok()
+        .or_else(|| value.as_int().ok().map(|i| i as f64))
 }
 
 /// A script array of numbers as `Vec<f64>`; a bad element is reported by its index.
@@ -102,7 +105,10 @@ impl<'a> OptionMap<'a> {
     fn read_number(&self, key: &str, value: &Dynamic) -> ScriptResult<f64> {
         match as_number(value) {
             Some(x) if x.is_finite() => Ok(x),
-            Some(x) => Err(script_error(format!("{}: `{key}` = {x}: must be a finite number", self.what))),
+            Some(x) => Err(script_error(format!(
+                "{}: `{key}` = {x}: must be a finite number",
+                self.what
+            ))),
             None => Err(self.wrong(key, "a number", value)),
         }
     }
@@ -112,7 +118,9 @@ impl<'a> OptionMap<'a> {
     }
 
     pub fn number_or(&self, key: &str, default: f64) -> ScriptResult<f64> {
-        Ok(self.optional(key, |v| self.read_number(key, v))?.unwrap_or(default))
+        Ok(self
+            .optional(key, |v| self.read_number(key, v))?
+            .unwrap_or(default))
     }
 
     pub fn positive(&self, key: &str) -> ScriptResult<f64> {
@@ -149,7 +157,9 @@ impl<'a> OptionMap<'a> {
     }
 
     pub fn count_or(&self, key: &str, default: u64) -> ScriptResult<u64> {
-        Ok(self.optional(key, |v| self.read_count(key, v))?.unwrap_or(default))
+        Ok(self
+            .optional(key, |v| self.read_count(key, v))?
+            .unwrap_or(default))
     }
 
     pub fn flag_or(&self, key: &str, default: bool) -> ScriptResult<bool> {
@@ -158,7 +168,10 @@ impl<'a> OptionMap<'a> {
     }
 
     fn read_text(&self, key: &str, value: &Dynamic) -> ScriptResult<String> {
-        value.clone().into_string().map_err(|_| self.wrong(key, "a string", value))
+        value
+            .clone()
+            .into_string()
+            .map_err(|_| self.wrong(key, "a string", value))
     }
 
     pub fn text(&self, key: &str) -> ScriptResult<String> {
@@ -172,7 +185,10 @@ impl<'a> OptionMap<'a> {
     fn read_vec3(&self, key: &str, value: &Dynamic) -> ScriptResult<DVec3> {
         match value.clone().try_cast::<Vec3>() {
             Some(v) if v.0.is_finite() => Ok(v.0),
-            Some(v) => Err(script_error(format!("{}: `{key}` = {}: must be finite", self.what, v.0))),
+            Some(v) => Err(script_error(format!(
+                "{}: `{key}` = {}: must be finite",
+                self.what, v.0
+            ))),
             None => Err(self.wrong(key, "a vec3", value)),
         }
     }
@@ -186,7 +202,10 @@ impl<'a> OptionMap<'a> {
     }
 
     fn read_object<T: Any + Clone>(&self, key: &str, kind: &str, value: &Dynamic) -> ScriptResult<T> {
-        value.clone().try_cast::<T>().ok_or_else(|| self.wrong(key, kind, value))
+        value
+            .clone()
+            .try_cast::<T>()
+            .ok_or_else(|| self.wrong(key, kind, value))
     }
 
     /// A value of a registered type, e.g. a material; `kind` names it in messages.
@@ -273,6 +292,9 @@ mod tests {
         let engine = Engine::new_raw();
         let a: Array = vec![Dynamic::from(1.0), Dynamic::from(2_i64), Dynamic::from(true)];
         let text = message(numbers(&engine, "curve", &a));
-        assert!(text.contains("element 2 must be a finite number, got bool true"), "{text}");
+        assert!(
+            text.contains("element 2 must be a finite number, got bool true"),
+            "{text}"
+        );
     }
 }

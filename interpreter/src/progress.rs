@@ -34,8 +34,9 @@ impl Progress {
         }
         if self.bar.is_none() && self.start.elapsed() >= QUIET_FOR {
             let bar = ProgressBar::new(self.total);
-            let style = ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar());
+            let style =
+                ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar());
             bar.set_style(style);
             bar.set_prefix(self.label.clone());
             self.bar = Some(bar);

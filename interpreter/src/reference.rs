@@ -26,7 +26,11 @@ fn entries() -> Vec<Entry> {
         let heading = !in_code && (line.starts_with("## ") || line.starts_with("### "));
         if heading {
             if let Some((name, start)) = open.take() {
-                out.push(Entry { group, name, text: REFERENCE[start..offset].trim_end() });
+                out.push(Entry {
+                    group,
+                    name,
+                    text: REFERENCE[start..offset].trim_end(),
+                });
             }
         }
         if heading {
@@ -39,7 +43,11 @@ fn entries() -> Vec<Entry> {
         offset += line.len();
     }
     if let Some((name, start)) = open {
-        out.push(Entry { group, name, text: REFERENCE[start..].trim_end() });
+        out.push(Entry {
+            group,
+            name,
+            text: REFERENCE[start..].trim_end(),
+        });
     }
     out
 }

@@ -6,14 +6,14 @@
 use crate::backend::{self, BackendKind};
 use crate::context::RunContext;
 use crate::errors::{describe, guarded};
-use crate::run::{arguments, parse_set, with_hint};
+use crate::run::{arguments, finish, parse_set, start_manifest, with_hint};
 use crate::{engine, stdlib, Failure};
-use dembpm_solver::output::manifest::Manifest;
 use rhai::{Dynamic, Engine, Module, Scope, AST};
 use rustyline::completion::Completer;
 use rustyline::error::ReadlineError;
 use rustyline::highlight::Highlighter;
 use rustyline::hint::Hinter;
+use rustyline::history::DefaultHistory;
 use rustyline::validate::{ValidationContext, ValidationResult, Validator};
 use rustyline::{Context, Editor, Helper};
 use std::path::{Path, PathBuf};
@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args, Debug)]
 pub struct ReplArgs {
     /// Backend of every scene and rig that does not name its own.
-    #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
+    #[arg(long, value_name = "cpu|gpu|auto", value_parser = backend::parse, default_value = "auto")]
     pub backend: BackendKind,
     /// Output folder for out(name) and the session's manifest.
     #[arg(long, value_name = "DIR", default_value = "out/repl")]
@@ -85,7 +85,14 @@ impl Completer for Assist {
             .find(|(_, c)| !(c.is_alphanumeric() || *c == '_' || *c == ':'))
             .map_or(0, |(i, c)| i + c.len_utf8());
         let word = &head[start..];
-        Ok((start, self.names.iter().filter(|n| n.starts_with(word)).cloned().collect()))
+        Ok((
+            start,
+            self.names
+                .iter()
+                .filter(|n| n.starts_with(word))
+                .cloned()
+                .collect(),
+        ))
     }
 }
 
@@ -97,7 +104,11 @@ impl Highlighter for Assist {}
 
 impl Validator for Assist {
     fn validate(&self, ctx: &mut ValidationContext<'_>) -> rustyline::Result<ValidationResult> {
-        Ok(if needs_more(ctx.input()) { ValidationResult::Incomplete } else { ValidationResult::Valid(None) })
+        Ok(if needs_more(ctx.input()) {
+            ValidationResult::Incomplete
+        } else {
+            ValidationResult::Valid(None)
+        })
     }
 }
 
@@ -128,11 +139,18 @@ fn preload(engine: &mut Engine, library: &Path) {
 fn shown(engine: &Engine, value: Dynamic) -> String {
     let mut scope = Scope::new();
     scope.push("value", value);
-    engine.eval_with_scope::<String>(&mut scope, "to_debug(value)").unwrap_or_else(|e| e.to_string())
+    engine
+        .eval_with_scope::<String>(&mut scope, "to_debug(value)")
+        .unwrap_or_else(|e| e.to_string())
 }
 
 /// Compiles and runs one input; its functions join `functions`, its statements are dropped after.
-fn evaluate(engine: &Engine, scope: &mut Scope, functions: &mut AST, input: &str) -> Result<Dynamic, Box<rhai::EvalAltResult>> {
+fn evaluate(
+    engine: &Engine,
+    scope: &mut Scope,
+    functions: &mut AST,
+    input: &str,
+) -> Result<Dynamic, Box<rhai::EvalAltResult>> {
     let ast = engine.compile_with_scope(scope, input)?;
     *functions += ast;
     functions.set_source("repl");
@@ -141,63 +159,93 @@ fn evaluate(engine: &Engine, scope: &mut Scope, functions: &mut AST, input: &str
     result
 }
 
+type LineEditor = Editor<Assist, DefaultHistory>;
+
+fn line_editor(names: Vec<String>) -> Result<LineEditor, Failure> {
+    let mut editor = Editor::new().map_err(|e| Failure::Run(format!("cannot start the line editor: {e}")))?;
+    editor.set_helper(Some(Assist { names }));
+    if let Some(h) = history_file() {
+        // A first session has no history yet.
+        let _ = editor.load_history(&h);
+    }
+    Ok(editor)
+}
+
+/// Reads and evaluates inputs until `exit`, `quit` or the end of input.
+fn session(
+    editor: &mut LineEditor,
+    engine: &Engine,
+    scope: &mut Scope,
+    library: &Result<PathBuf, String>,
+) -> Result<(), Failure> {
+    let mut functions = AST::empty();
+    loop {
+        let input = match editor.readline("dembpm> ") {
+            Ok(line) => line,
+            Err(ReadlineError::Interrupted) => continue,
+            Err(ReadlineError::Eof) => return Ok(()),
+            Err(e) => return Err(Failure::Run(format!("cannot read input: {e}"))),
+        };
+        match input.trim() {
+            "" => continue,
+            "exit" | "quit" => return Ok(()),
+            _ => {}
+        }
+        let _ = editor.add_history_entry(input.as_str());
+        match evaluate(engine, scope, &mut functions, &input) {
+            Ok(value) if value.is_unit() => {}
+            Ok(value) => println!("{}", shown(engine, value)),
+            Err(e) => eprintln!("error: {}", with_hint(&e, describe(&e, "repl"), library)),
+        }
+    }
+}
+
 pub fn run(args: &ReplArgs) -> Result<(), Failure> {
     let library = stdlib::locate();
+    let manifest = start_manifest(args.backend)?;
     let run = RunContext::new(None, args.out.clone(), arguments(&args.set), args.backend);
     let mut engine = engine::build(run.clone(), library.as_deref().ok());
     if let Ok(lib) = &library {
         preload(&mut engine, lib);
     }
-    let names = engine::names(&engine, library.as_deref().ok());
-    let mut editor = Editor::new().map_err(|e| Failure::Run(format!("cannot start the line editor: {e}")))?;
-    editor.set_helper(Some(Assist { names }));
-    let history = history_file();
-    if let Some(h) = &history {
-        // A first session has no history yet.
-        let _ = editor.load_history(h);
-    }
-    let chosen = backend::select(args.backend).map_err(|e| Failure::Run(e.to_string()))?;
-    let mut manifest = Manifest::new(chosen.name());
-    manifest.arguments = std::env::args().collect();
+    let mut editor = line_editor(engine::names(&engine, library.as_deref().ok()))?;
     let mut scope = Scope::new();
     scope.push_constant("args", run.args.clone());
-    let mut functions = AST::empty();
-    println!("dembpm {} — help() lists the names, help(\"name\") explains one, exit leaves", env!("CARGO_PKG_VERSION"));
-    loop {
-        let input = match editor.readline("dembpm> ") {
-            Ok(line) => line,
-            Err(ReadlineError::Interrupted) => continue,
-            Err(ReadlineError::Eof) => break,
-            Err(e) => return Err(Failure::Run(format!("cannot read input: {e}"))),
-        };
-        let command = input.trim();
-        if command.is_empty() {
-            continue;
-        }
-        if matches!(command, "exit" | "quit") {
-            break;
-        }
-        let _ = editor.add_history_entry(input.as_str());
-        match evaluate(&engine, &mut scope, &mut functions, &input) {
-            Ok(value) if value.is_unit() => {}
-            Ok(value) => println!("{}", shown(&engine, value)),
-            Err(e) => eprintln!("error: {}", with_hint(&e, describe(&e, "repl"), &library)),
-        }
+    println!(
+        "dembpm {} — help() lists the names, help(\"name\") explains one, exit leaves",
+        env!("CARGO_PKG_VERSION")
+    );
+    let outcome = session(&mut editor, &engine, &mut scope, &library);
+    if let Some(h) = history_file() {
+        let _ = editor.save_history(&h);
     }
-    if let Some(h) = &history {
-        let _ = editor.save_history(h);
-    }
-    run.fill(&mut manifest);
-    if manifest.outputs.is_empty() {
+    outcome?;
+    // A session that wrote nothing leaves no output folder behind.
+    if run.wrote_nothing() {
         return Ok(());
     }
-    manifest.stop_clock();
-    manifest.write(args.out.join("manifest.json")).map_err(|e| Failure::Run(format!("cannot write the manifest: {e}")))
+    finish(&run, manifest, None, &args.out)
 }
 
 #[cfg(test)]
 mod tests {
-    use super::needs_more;
+    use super::{needs_more, Assist};
+    use rustyline::completion::Completer;
+    use rustyline::history::DefaultHistory;
+
+    #[test]
+    fn tab_completes_names_and_module_functions() {
+        let names = ["add_plate", "add_sphere", "rigs::spt", "rigs::spt_batch", "scene"];
+        let assist = Assist {
+            names: names.iter().map(|n| n.to_string()).collect(),
+        };
+        let history = DefaultHistory::new();
+        let ctx = rustyline::Context::new(&history);
+        let (start, hits) = assist.complete("s.add_s", 7, &ctx).unwrap();
+        assert_eq!((start, hits), (2, vec!["add_sphere".to_string()]));
+        let (start, hits) = assist.complete("let r = rigs::sp", 16, &ctx).unwrap();
+        assert_eq!((start, hits.len()), (8, 2));
+    }
 
     #[test]
     fn open_brackets_strings_and_comments_ask_for_more() {

@@ -14,7 +14,7 @@ pub struct ScriptArgs {
     #[arg(required_unless_present = "list_names")]
     pub file: Option<PathBuf>,
     /// Backend of every scene and rig that does not name its own.
-    #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
+    #[arg(long, value_name = "cpu|gpu|auto", value_parser = backend::parse, default_value = "auto")]
     pub backend: BackendKind,
     /// Output folder, available to the script as out_dir() and out(name) [default: out/<script name>].
     #[arg(long, value_name = "DIR")]
@@ -30,11 +30,18 @@ pub struct ScriptArgs {
 
 /// `key=value` with a script-identifier key; the value becomes an integer, a float, a bool or text.
 pub fn parse_set(text: &str) -> Result<(String, Dynamic), String> {
-    let (key, value) = text.split_once('=').ok_or_else(|| "expected KEY=VALUE".to_string())?;
-    let identifier = key.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+    let (key, value) = text
+        .split_once('=')
+        .ok_or_else(|| "expected KEY=VALUE".to_string())?;
+    let identifier = key
+        .chars()
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
         && key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
     if !identifier {
-        return Err(format!("`{key}` is not a valid argument name (letters, digits and _)"));
+        return Err(format!(
+            "`{key}` is not a valid argument name (letters, digits and _)"
+        ));
     }
     let value = if let Ok(i) = value.parse::<rhai::INT>() {
         Dynamic::from(i)
@@ -57,8 +64,15 @@ pub fn arguments(set: &[(String, Dynamic)]) -> Map {
 
 /// Compiles and runs a script in `scope`; a panic that escaped every binding still becomes an
 /// error message rather than a crash.
-pub fn execute(engine: &Engine, scope: &mut Scope, source: &str, name: &str) -> Result<Dynamic, Box<EvalAltResult>> {
-    let compiled = engine.compile_with_scope(scope, source).map_err(Box::<EvalAltResult>::from);
+pub fn execute(
+    engine: &Engine,
+    scope: &mut Scope,
+    source: &str,
+    name: &str,
+) -> Result<Dynamic, Box<EvalAltResult>> {
+    let compiled = engine
+        .compile_with_scope(scope, source)
+        .map_err(Box::<EvalAltResult>::from);
     let mut ast = compiled?;
     ast.set_source(name);
     guarded(|| engine.eval_ast_with_scope::<Dynamic>(scope, &ast))
@@ -67,54 +81,89 @@ pub fn execute(engine: &Engine, scope: &mut Scope, source: &str, name: &str) -> 
 /// Appends where the library was looked for when an import failed because it is missing.
 pub fn with_hint(err: &EvalAltResult, text: String, library: &Result<PathBuf, String>) -> String {
     let mut inner = err;
-    while let EvalAltResult::ErrorInFunctionCall(_, _, next, _) | EvalAltResult::ErrorInModule(_, next, _) = inner {
+    while let EvalAltResult::ErrorInFunctionCall(_, _, next, _) | EvalAltResult::ErrorInModule(_, next, _) =
+        inner
+    {
         inner = next;
     }
     match (inner, library) {
-        (EvalAltResult::ErrorModuleNotFound(..), Err(why)) => format!("{text}\n  (the script library was not found: {why})"),
+        (EvalAltResult::ErrorModuleNotFound(..), Err(why)) => {
+            format!("{text}\n  (the script library was not found: {why})")
+        }
         _ => text,
+    }
+}
+
+/// A manifest for a run starting now on the backend of `kind` (opened here, so that an
+/// unavailable backend stops the run before the script starts).
+pub fn start_manifest(kind: BackendKind) -> Result<Manifest, Failure> {
+    let (name, adapter) =
+        backend::with(kind, |b| Ok((b.name(), b.adapter()))).map_err(|e| Failure::Run(e.to_string()))?;
+    let mut manifest = Manifest::new(name);
+    manifest.arguments = std::env::args().collect();
+    manifest.adapter = adapter;
+    manifest
+        .extra
+        .insert("cpu_threads".into(), rayon::current_num_threads().into());
+    Ok(manifest)
+}
+
+fn list_names(kind: BackendKind, library: &Result<PathBuf, String>) {
+    let run = RunContext::new(None, PathBuf::from("."), Map::new(), kind);
+    let engine = engine::build(run, library.as_deref().ok());
+    for name in engine::names(&engine, library.as_deref().ok()) {
+        println!("{name}");
+    }
+}
+
+/// Records the run and its outcome in the manifest, writes it, and turns the outcome into the
+/// command's result.
+pub fn finish(
+    run: &RunContext,
+    mut manifest: Manifest,
+    error: Option<String>,
+    out_dir: &Path,
+) -> Result<(), Failure> {
+    run.fill(&mut manifest);
+    if let Some(m) = &error {
+        manifest.extra.insert("error".into(), m.clone().into());
+    }
+    manifest.stop_clock();
+    let written = manifest.write(out_dir.join("manifest.json"));
+    match (error, written) {
+        (Some(m), _) => Err(Failure::Run(m)),
+        (None, Err(e)) => Err(Failure::Run(format!("cannot write the manifest: {e}"))),
+        (None, Ok(())) => Ok(()),
     }
 }
 
 pub fn run(args: &ScriptArgs) -> Result<(), Failure> {
     let library = stdlib::locate();
     let Some(file) = &args.file else {
-        let run = RunContext::new(None, PathBuf::from("."), Map::new(), args.backend);
-        let engine = engine::build(run, library.as_deref().ok());
-        for name in engine::names(&engine, library.as_deref().ok()) {
-            println!("{name}");
-        }
+        list_names(args.backend, &library);
         return Ok(());
     };
     let source = std::fs::read_to_string(file)
         .map_err(|e| Failure::Usage(format!("cannot read script {}: {e}", file.display())))?;
-    let stem = file.file_stem().map_or_else(|| "script".into(), |s| s.to_string_lossy().into_owned());
+    let stem = file
+        .file_stem()
+        .map_or_else(|| "script".into(), |s| s.to_string_lossy().into_owned());
     let out_dir = args.out.clone().unwrap_or_else(|| Path::new("out").join(&stem));
-    let chosen = backend::select(args.backend).map_err(|e| Failure::Run(e.to_string()))?;
+    let manifest = start_manifest(args.backend)?;
     std::fs::create_dir_all(&out_dir)
         .map_err(|e| Failure::Run(format!("cannot create output folder {}: {e}", out_dir.display())))?;
-
-    let mut manifest = Manifest::new(chosen.name());
-    manifest.arguments = std::env::args().collect();
-    manifest.adapter = chosen.adapter();
-    manifest.extra.insert("threads".into(), chosen.threads().into());
-    let run = RunContext::new(Some(file.clone()), out_dir.clone(), arguments(&args.set), args.backend);
+    let run = RunContext::new(
+        Some(file.clone()),
+        out_dir.clone(),
+        arguments(&args.set),
+        args.backend,
+    );
     let engine = engine::build(run.clone(), library.as_deref().ok());
     let mut scope = Scope::new();
     scope.push_constant("args", run.args.clone());
     let name = file.display().to_string();
-    let outcome = execute(&engine, &mut scope, &source, &name);
-
-    run.fill(&mut manifest);
-    let message = outcome.err().map(|e| with_hint(&e, describe(&e, &name), &library));
-    if let Some(m) = &message {
-        manifest.extra.insert("error".into(), m.clone().into());
-    }
-    manifest.stop_clock();
-    let written = manifest.write(out_dir.join("manifest.json")).map_err(|e| format!("cannot write the manifest: {e}"));
-    match (message, written) {
-        (Some(m), _) => Err(Failure::Run(m)),
-        (None, Err(m)) => Err(Failure::Run(m)),
-        (None, Ok(())) => Ok(()),
-    }
+    let error = execute(&engine, &mut scope, &source, &name)
+        .err()
+        .map(|e| with_hint(&e, describe(&e, &name), &library));
+    finish(&run, manifest, error, &out_dir)
 }

@@ -22,7 +22,10 @@ pub fn locate() -> Result<PathBuf, String> {
         return if is_stdlib(&dir) {
             Ok(dir)
         } else {
-            Err(format!("{ENV}={} is not a script library folder (it has no rigs.rhai)", dir.display()))
+            Err(format!(
+                "{ENV}={} is not a script library folder (it has no rigs.rhai)",
+                dir.display()
+            ))
         };
     }
     let exe = std::env::current_exe().map_err(|e| format!("cannot locate the program: {e}"))?;
@@ -36,7 +39,9 @@ pub fn locate() -> Result<PathBuf, String> {
 /// Module resolution for a script in `script_dir` (none for the REPL: the working folder).
 pub fn resolver(script_dir: Option<&Path>, library: Option<&Path>) -> ModuleResolversCollection {
     let mut all = ModuleResolversCollection::new();
-    all.push(FileModuleResolver::new_with_path(script_dir.unwrap_or(Path::new("."))));
+    all.push(FileModuleResolver::new_with_path(
+        script_dir.unwrap_or(Path::new(".")),
+    ));
     if let Some(lib) = library {
         all.push(FileModuleResolver::new_with_path(lib));
     }

@@ -20,15 +20,15 @@
 @group(0) @binding(14) var<storage, read_write> torque_on_j: array<vec4<f32>>;
 @group(0) @binding(15) var<storage, read> bond_offsets: array<u32>;
 @group(0) @binding(16) var<storage, read> bond_list: array<u32>;
-@group(0) @binding(17) var<storage, read> bond_ends: array<vec2<u32>>;
+@group(0) @binding(17) var<storage, read> bonds: array<Bond>;
 @group(0) @binding(18) var<storage, read> bond_intact: array<u32>;
 
 // True if p and q share an intact bond (the CPU's Bonds::bonded).
 fn bonded(p: u32, q: u32) -> bool {
     for (var r = bond_offsets[p]; r < bond_offsets[p + 1u]; r++) {
         let k = bond_list[r];
-        let e = bond_ends[k];
-        if bond_intact[k] != 0u && (e.x == q || e.y == q) {
+        let e = bonds[k];
+        if bond_intact[k] != 0u && (e.a == q || e.b == q) {
             return true;
         }
     }

@@ -26,7 +26,7 @@
 @group(0) @binding(20) var<storage, read> wall_torque: array<vec4<f32>>;
 @group(0) @binding(21) var<storage, read> bond_offsets: array<u32>;
 @group(0) @binding(22) var<storage, read> bond_list: array<u32>;
-@group(0) @binding(23) var<storage, read> bond_ends: array<vec2<u32>>;
+@group(0) @binding(23) var<storage, read> bonds: array<Bond>;
 @group(0) @binding(24) var<storage, read> bond_force_on_a: array<vec4<f32>>;
 @group(0) @binding(25) var<storage, read> bond_torque_on_a: array<vec4<f32>>;
 @group(0) @binding(26) var<storage, read> bond_torque_on_b: array<vec4<f32>>;
@@ -81,7 +81,7 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     if sc.bond_count > 0u {
         for (var r = bond_offsets[i]; r < bond_offsets[i + 1u]; r++) {
             let k = bond_list[r];
-            if bond_ends[k].x == i {
+            if bonds[k].a == i {
                 f += bond_force_on_a[k].xyz;
                 t += bond_torque_on_a[k].xyz;
             } else {

@@ -37,8 +37,10 @@ impl Backend for CpuBackend {
     /// Scenes in parallel, one rayon task each (a scene's own passes split further).
     fn advance_batch(&mut self, scenes: &mut [Scene], steps: u64) -> Result<(), SolverError> {
         let this = &*self;
-        let results: Vec<Result<(), SolverError>> =
-            scenes.par_iter_mut().map(|s| CpuBackend::advance(this, s, steps)).collect();
+        let results: Vec<Result<(), SolverError>> = scenes
+            .par_iter_mut()
+            .map(|s| CpuBackend::advance(this, s, steps))
+            .collect();
         results.into_iter().collect()
     }
 
@@ -87,7 +89,11 @@ impl std::str::FromStr for BackendKind {
             "cpu" => Ok(BackendKind::Cpu),
             "gpu" => Ok(BackendKind::Gpu),
             "auto" => Ok(BackendKind::Auto),
-            other => Err(SolverError::invalid("backend", other, "must be \"cpu\", \"gpu\" or \"auto\"")),
+            other => Err(SolverError::invalid(
+                "backend",
+                other,
+                "must be \"cpu\", \"gpu\" or \"auto\"",
+            )),
         }
     }
 }
@@ -101,5 +107,63 @@ pub fn select(kind: BackendKind) -> Result<Box<dyn Backend>, SolverError> {
             Ok(gpu) => Ok(Box::new(gpu)),
             Err(_) => Ok(Box::new(CpuBackend::new(None)?)),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Interaction, Material};
+    use glam::DVec3;
+
+    fn pair(speed: f64) -> Scene {
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new("glass", 2800.0, 48e9, 0.2).unwrap());
+        s.set_interaction(m, m, Interaction::new(0.7, 0.3, 0.0).unwrap())
+            .unwrap();
+        for (x, v) in [(-1.05e-2, speed), (1.05e-2, -speed)] {
+            let p = s.add_sphere(DVec3::new(x, 1e-3, 0.0), 1e-2, m).unwrap();
+            s.particles.velocity[p.index()] = DVec3::new(v, 0.0, 0.0);
+        }
+        s.options.dt = Some(1e-7);
+        s
+    }
+
+    #[test]
+    fn cpu_batch_equals_scenes_run_alone() {
+        let mut batch: Vec<Scene> = [1.0, 2.0, 3.0].iter().map(|&v| pair(v)).collect();
+        let mut alone = batch.clone();
+        let mut cpu = CpuBackend::new(Some(2)).unwrap();
+        cpu.advance_batch(&mut batch, 400).unwrap();
+        for s in alone.iter_mut() {
+            Backend::advance(&mut cpu, s, 400).unwrap();
+        }
+        for (b, a) in batch.iter().zip(&alone) {
+            assert_eq!(b.particles.position, a.particles.position);
+            assert_eq!(b.particles.velocity, a.particles.velocity);
+        }
+        assert_eq!(cpu.name(), "cpu");
+        assert_eq!(cpu.adapter(), None);
+    }
+
+    #[test]
+    fn backend_names_parse() {
+        assert_eq!("auto".parse::<BackendKind>().unwrap(), BackendKind::Auto);
+        assert!("fast"
+            .parse::<BackendKind>()
+            .unwrap_err()
+            .to_string()
+            .contains("backend"));
+        // The CPU backend is always there.
+        assert_eq!(select(BackendKind::Cpu).unwrap().name(), "cpu");
+    }
+
+    #[test]
+    fn auto_never_picks_a_software_adapter() {
+        let b = select(BackendKind::Auto).unwrap();
+        if let Some(adapter) = b.adapter() {
+            assert!(!adapter.contains(", Cpu"), "auto chose {adapter}");
+        }
+        println!("auto: {} {:?}", b.name(), b.adapter());
     }
 }

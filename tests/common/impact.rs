@@ -201,7 +201,14 @@ pub fn run_impact(
     each_step: impl FnMut(&Scene),
     max_steps: u64,
 ) -> Result<Impact, SolverError> {
-    run_impact_with(|s| backend.advance(s, 1), scene, overlap, force, each_step, max_steps)
+    run_impact_with(
+        |s| backend.advance(s, 1),
+        scene,
+        overlap,
+        force,
+        each_step,
+        max_steps,
+    )
 }
 
 /// `run_impact` with any way of advancing the scene by one step (the GPU backend, for one).

@@ -11,7 +11,9 @@ use super::scene::SceneRef;
 use crate::context::RunContext;
 use crate::errors::{guarded, script_error, OrScript, ScriptResult};
 use crate::options::OptionMap;
-use dembpm_solver::agglomerate::{generate_hf, generate_lf, Agglomerate, AgglomerateModel, GapWindow, HfParams, LfParams};
+use dembpm_solver::agglomerate::{
+    generate_hf, generate_lf, Agglomerate, AgglomerateModel, GapWindow, HfParams, LfParams,
+};
 use dembpm_solver::rig::place::{self, AgglomerateMaterials};
 use dembpm_solver::scene::{BondModel, Material};
 use dembpm_solver::DVec3;
@@ -52,7 +54,10 @@ impl AgglomerateValue {
 }
 
 /// The scene ids of an assignment, adding materials and bond models on first use.
-pub fn scene_materials(st: &mut super::scene::SceneState, a: &Assignment) -> ScriptResult<AgglomerateMaterials> {
+pub fn scene_materials(
+    st: &mut super::scene::SceneState,
+    a: &Assignment,
+) -> ScriptResult<AgglomerateMaterials> {
     Ok(AgglomerateMaterials {
         core: st.material_id(&a.core)?,
         coating: st.material_id(&a.coating)?,
@@ -63,7 +68,13 @@ pub fn scene_materials(st: &mut super::scene::SceneState, a: &Assignment) -> Scr
 }
 
 const LF_ASSIGNMENT: [&str; 3] = ["material", "bond", "bond_diameter_ratio"];
-const HF_ASSIGNMENT: [&str; 5] = ["material", "bond", "coating_material", "coating_bond", "bond_diameter_ratio"];
+const HF_ASSIGNMENT: [&str; 5] = [
+    "material",
+    "bond",
+    "coating_material",
+    "coating_bond",
+    "bond_diameter_ratio",
+];
 
 fn assignment_keys(model: AgglomerateModel) -> &'static [&'static str] {
     match model {
@@ -84,17 +95,34 @@ fn read_assignment(o: &OptionMap, model: AgglomerateModel) -> ScriptResult<Assig
         ),
     };
     let bond_diameter_ratio = o.positive_or("bond_diameter_ratio", DEFAULT_BOND_DIAMETER_RATIO)?;
-    Ok(Assignment { core, coating, core_bond, coating_bond, bond_diameter_ratio })
+    Ok(Assignment {
+        core,
+        coating,
+        core_bond,
+        coating_bond,
+        bond_diameter_ratio,
+    })
 }
 
 fn gap_window(o: &OptionMap, key: &str, default: GapWindow) -> ScriptResult<GapWindow> {
-    let Some(map) = o.map_opt(key)? else { return Ok(default) };
+    let Some(map) = o.map_opt(key)? else {
+        return Ok(default);
+    };
     let w = OptionMap::new(o.engine(), key, &map, &["min", "max"])?;
-    Ok(GapWindow::new(w.number_or("min", default.min)?, w.number_or("max", default.max)?))
+    Ok(GapWindow::new(
+        w.number_or("min", default.min)?,
+        w.number_or("max", default.max)?,
+    ))
 }
 
-const LF_KEYS: [&str; 6] =
-    ["diameter", "primary_diameter", "fill_protrusion", "bond_gap_window", "overlap_tolerance", "seed"];
+const LF_KEYS: [&str; 6] = [
+    "diameter",
+    "primary_diameter",
+    "fill_protrusion",
+    "bond_gap_window",
+    "overlap_tolerance",
+    "seed",
+];
 const HF_KEYS: [&str; 8] = [
     "diameter",
     "primary_diameter",
@@ -165,12 +193,22 @@ impl CustomType for AgglomerateValue {
         b.with_name("agglomerate")
             .on_print(text)
             .on_debug(text)
-            .with_get("particle_count", |a: &mut AgglomerateValue| a.geometry.particle_count() as INT)
-            .with_get("bond_count", |a: &mut AgglomerateValue| a.geometry.bond_count() as INT)
+            .with_get("particle_count", |a: &mut AgglomerateValue| {
+                a.geometry.particle_count() as INT
+            })
+            .with_get("bond_count", |a: &mut AgglomerateValue| {
+                a.geometry.bond_count() as INT
+            })
             .with_get("diameter", |a: &mut AgglomerateValue| a.geometry.diameter)
-            .with_get("bounding_radius", |a: &mut AgglomerateValue| a.geometry.bounding_radius())
-            .with_get("max_overlap_ratio", |a: &mut AgglomerateValue| a.geometry.max_overlap_ratio)
-            .with_get("model", |a: &mut AgglomerateValue| model_name(a.geometry.model).to_string())
+            .with_get("bounding_radius", |a: &mut AgglomerateValue| {
+                a.geometry.bounding_radius()
+            })
+            .with_get("max_overlap_ratio", |a: &mut AgglomerateValue| {
+                a.geometry.max_overlap_ratio
+            })
+            .with_get("model", |a: &mut AgglomerateValue| {
+                model_name(a.geometry.model).to_string()
+            })
             .with_get("seed", |a: &mut AgglomerateValue| a.geometry.seed as INT)
             .with_fn("save", save);
     }
@@ -192,7 +230,10 @@ pub fn add_agglomerate(
 }
 
 fn assigned(geometry: Agglomerate, assignment: Assignment) -> AgglomerateValue {
-    AgglomerateValue { geometry: Arc::new(geometry), assignment: Some(assignment) }
+    AgglomerateValue {
+        geometry: Arc::new(geometry),
+        assignment: Some(assignment),
+    }
 }
 
 #[export_module]
@@ -218,9 +259,18 @@ pub mod functions {
     }
 
     #[rhai_fn(name = "load_agglomerate", return_raw)]
-    pub fn load_agglomerate_with(ctx: NativeCallContext, path: &str, opts: Map) -> ScriptResult<AgglomerateValue> {
+    pub fn load_agglomerate_with(
+        ctx: NativeCallContext,
+        path: &str,
+        opts: Map,
+    ) -> ScriptResult<AgglomerateValue> {
         let geometry = Agglomerate::load(path).or_script()?;
-        let o = OptionMap::new(ctx.engine(), "load_agglomerate", &opts, assignment_keys(geometry.model))?;
+        let o = OptionMap::new(
+            ctx.engine(),
+            "load_agglomerate",
+            &opts,
+            assignment_keys(geometry.model),
+        )?;
         let assignment = read_assignment(&o, geometry.model)?;
         Ok(assigned(geometry, assignment))
     }
@@ -228,6 +278,9 @@ pub mod functions {
     #[rhai_fn(return_raw)]
     pub fn load_agglomerate(path: &str) -> ScriptResult<AgglomerateValue> {
         let geometry = Agglomerate::load(path).or_script()?;
-        Ok(AgglomerateValue { geometry: Arc::new(geometry), assignment: None })
+        Ok(AgglomerateValue {
+            geometry: Arc::new(geometry),
+            assignment: None,
+        })
     }
 }

@@ -21,7 +21,12 @@ fn law_name(law: &BondLaw) -> &'static str {
 }
 
 fn text(m: &mut BondModelValue) -> String {
-    format!("bond_model(\"{}\", youngs {}, poisson {})", law_name(&m.0.law), m.0.youngs, m.0.poisson)
+    format!(
+        "bond_model(\"{}\", youngs {}, poisson {})",
+        law_name(&m.0.law),
+        m.0.youngs,
+        m.0.poisson
+    )
 }
 
 impl CustomType for BondModelValue {
@@ -49,7 +54,13 @@ fn law_keys(name: &str) -> Option<&'static [&'static str]> {
             "compression_breakage_strain",
             "shear_cap",
         ]),
-        "microcracking" => Some(&["yield_stress", "shear_yield_stress", "weakening", "breakage_strain"]),
+        "microcracking" => Some(&[
+            "yield_stress",
+            "compression_ratio",
+            "shear_yield_stress",
+            "weakening",
+            "breakage_strain",
+        ]),
         _ => None,
     }
 }
@@ -69,7 +80,8 @@ fn read_law(name: &str, o: &OptionMap) -> ScriptResult<BondLaw> {
         },
         _ => BondLaw::Microcracking {
             yield_stress: o.positive("yield_stress")?,
-            compression_ratio: o.positive_opt("compression_ratio")?.unwrap_or(1.0),
+            // Symmetric yield unless asked otherwise, as physics.md §3 states the model.
+            compression_ratio: o.positive_or("compression_ratio", 1.0)?,
             // Without a shear yield stress shear never cracks (the solver's "infinite" setting).
             shear_yield_stress: o.positive_opt("shear_yield_stress")?.unwrap_or(f64::INFINITY),
             weakening: o.in_range("weakening", 0.0, 1.0)?,
@@ -90,10 +102,18 @@ impl CustomType for BondHandle {
         b.with_name("bond")
             .on_print(|h: &mut BondHandle| format!("bond {}", h.index))
             .on_debug(|h: &mut BondHandle| format!("bond {}", h.index))
-            .with_get("intact", |h: &mut BondHandle| h.scene.read().scene.bonds.intact[h.index])
-            .with_get("force", |h: &mut BondHandle| Vec3(h.scene.read().scene.bonds.force_on_a[h.index]))
-            .with_get("a", |h: &mut BondHandle| h.scene.read().scene.bonds.a[h.index] as INT)
-            .with_get("b", |h: &mut BondHandle| h.scene.read().scene.bonds.b[h.index] as INT);
+            .with_get("intact", |h: &mut BondHandle| {
+                h.scene.read().scene.bonds.intact[h.index]
+            })
+            .with_get("force", |h: &mut BondHandle| {
+                Vec3(h.scene.read().scene.bonds.force_on_a[h.index])
+            })
+            .with_get("a", |h: &mut BondHandle| {
+                h.scene.read().scene.bonds.a[h.index] as INT
+            })
+            .with_get("b", |h: &mut BondHandle| {
+                h.scene.read().scene.bonds.b[h.index] as INT
+            });
     }
 }
 
@@ -111,14 +131,23 @@ pub fn add_bond(ctx: NativeCallContext, s: &mut SceneRef, opts: Map) -> ScriptRe
     let model = o.object::<BondModelValue>("model", "a bond_model")?.0;
     let mut state = s.write();
     let model = state.bond_model_id(&model);
-    state.scene.add_bond(a, b, diameter, model).map(|id| id.0 as INT).or_script()
+    state
+        .scene
+        .add_bond(a, b, diameter, model)
+        .map(|id| id.0 as INT)
+        .or_script()
 }
 
 pub fn bond(s: &mut SceneRef, index: INT) -> ScriptResult<BondHandle> {
     let count = s.read().scene.bonds.len();
     match usize::try_from(index) {
-        Ok(k) if k < count => Ok(BondHandle { scene: s.clone(), index: k }),
-        _ => Err(script_error(format!("bond: no bond {index} (the scene has {count})"))),
+        Ok(k) if k < count => Ok(BondHandle {
+            scene: s.clone(),
+            index: k,
+        }),
+        _ => Err(script_error(format!(
+            "bond: no bond {index} (the scene has {count})"
+        ))),
     }
 }
 

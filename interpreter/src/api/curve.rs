@@ -47,7 +47,10 @@ fn save_csv(ctx: NativeCallContext, c: &mut Curve, path: &str) -> ScriptResult<(
 
 /// With the column names for the header, e.g. `["displacement_m", "force_N"]`.
 fn save_csv_named(ctx: NativeCallContext, c: &mut Curve, path: &str, names: Array) -> ScriptResult<()> {
-    let texts: Vec<String> = names.iter().filter_map(|n| n.clone().into_string().ok()).collect();
+    let texts: Vec<String> = names
+        .iter()
+        .filter_map(|n| n.clone().into_string().ok())
+        .collect();
     match <[String; 2]>::try_from(texts) {
         Ok(pair) if names.len() == 2 => write_csv(&ctx, c, path, &pair),
         _ => Err(script_error(format!(
@@ -78,7 +81,10 @@ pub mod functions {
 
     #[rhai_fn(return_raw)]
     pub fn curve(ctx: NativeCallContext, xs: Array, ys: Array) -> ScriptResult<Curve> {
-        let (x, y) = (numbers(ctx.engine(), "curve xs", &xs)?, numbers(ctx.engine(), "curve ys", &ys)?);
+        let (x, y) = (
+            numbers(ctx.engine(), "curve xs", &xs)?,
+            numbers(ctx.engine(), "curve ys", &ys)?,
+        );
         Curve::new(x, y).map_err(|e| script_error(format!("curve: {e}")))
     }
 
@@ -98,7 +104,10 @@ pub mod functions {
     #[rhai_fn(name = "linspace", return_raw)]
     pub fn evenly_spaced(ctx: NativeCallContext, a: Dynamic, b: Dynamic, n: INT) -> ScriptResult<Array> {
         let ends = numbers(ctx.engine(), "linspace ends", &vec![a, b])?;
-        let count = usize::try_from(n).map_err(|_| script_error(format!("linspace needs at least 2 points, got {n}")))?;
-        linspace(ends[0], ends[1], count).map(|v| to_array(&v)).or_script()
+        let count = usize::try_from(n)
+            .map_err(|_| script_error(format!("linspace needs at least 2 points, got {n}")))?;
+        linspace(ends[0], ends[1], count)
+            .map(|v| to_array(&v))
+            .or_script()
     }
 }

@@ -12,7 +12,10 @@ pub struct MaterialValue(pub Material);
 
 fn text(m: &mut MaterialValue) -> String {
     let m = &m.0;
-    format!("material(\"{}\", density {}, youngs {}, poisson {})", m.name, m.density, m.youngs, m.poisson)
+    format!(
+        "material(\"{}\", density {}, youngs {}, poisson {})",
+        m.name, m.density, m.youngs, m.poisson
+    )
 }
 
 impl CustomType for MaterialValue {
@@ -34,7 +37,12 @@ pub mod functions {
     #[rhai_fn(return_raw)]
     pub fn material(ctx: NativeCallContext, name: &str, opts: Map) -> ScriptResult<MaterialValue> {
         let o = OptionMap::new(ctx.engine(), "material", &opts, &["density", "youngs", "poisson"])?;
-        let m = Material::new(name, o.number("density")?, o.number("youngs")?, o.number("poisson")?);
+        let m = Material::new(
+            name,
+            o.number("density")?,
+            o.number("youngs")?,
+            o.number("poisson")?,
+        );
         m.map(MaterialValue).or_script()
     }
 }

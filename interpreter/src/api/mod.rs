@@ -35,7 +35,8 @@ pub fn register(engine: &mut Engine) {
         exported_module!(agglomerate::functions),
         exported_module!(curve::functions),
         exported_module!(plot::functions),
-        exported_module!(rig::functions),
+        exported_module!(rig::spt::functions),
+        exported_module!(rig::mpt::functions),
         exported_module!(run::functions),
         units::module(),
     ] {

@@ -32,7 +32,10 @@ fn finite(key: &str, v: Vec3) -> ScriptResult<DVec3> {
     if v.0.is_finite() {
         Ok(v.0)
     } else {
-        Err(script_error(format!("particle: `{key}` = {}: must be finite", v.0)))
+        Err(script_error(format!(
+            "particle: `{key}` = {}: must be finite",
+            v.0
+        )))
     }
 }
 
@@ -87,7 +90,15 @@ impl CustomType for ParticleHandle {
 }
 
 pub fn add_sphere(ctx: NativeCallContext, s: &mut SceneRef, opts: Map) -> ScriptResult<INT> {
-    let known = ["position", "radius", "material", "velocity", "angular_velocity", "fixed", "external_force"];
+    let known = [
+        "position",
+        "radius",
+        "material",
+        "velocity",
+        "angular_velocity",
+        "fixed",
+        "external_force",
+    ];
     let o = OptionMap::new(ctx.engine(), "add_sphere", &opts, &known)?;
     // Everything is read before the scene changes, so a bad option adds nothing.
     let material = o.object::<MaterialValue>("material", "a material")?;
@@ -110,7 +121,12 @@ pub fn add_sphere(ctx: NativeCallContext, s: &mut SceneRef, opts: Map) -> Script
 pub fn particle(s: &mut SceneRef, index: INT) -> ScriptResult<ParticleHandle> {
     let count = s.read().scene.particles.len();
     match usize::try_from(index) {
-        Ok(k) if k < count => Ok(ParticleHandle { scene: s.clone(), index: k }),
-        _ => Err(script_error(format!("particle: no particle {index} (the scene has {count})"))),
+        Ok(k) if k < count => Ok(ParticleHandle {
+            scene: s.clone(),
+            index: k,
+        }),
+        _ => Err(script_error(format!(
+            "particle: no particle {index} (the scene has {count})"
+        ))),
     }
 }

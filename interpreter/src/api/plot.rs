@@ -15,7 +15,10 @@ fn curves(o: &OptionMap) -> ScriptResult<Vec<Curve>> {
         .enumerate()
         .map(|(k, v)| {
             v.clone().try_cast::<Curve>().ok_or_else(|| {
-                script_error(format!("plot: curves[{k}] must be a curve, got {}", shown(o.engine(), v)))
+                script_error(format!(
+                    "plot: curves[{k}] must be a curve, got {}",
+                    shown(o.engine(), v)
+                ))
             })
         })
         .collect()
@@ -27,7 +30,10 @@ fn labels(o: &OptionMap, count: usize) -> ScriptResult<Vec<String>> {
     }
     let list = texts(o, "labels")?;
     if list.len() != count {
-        return Err(script_error(format!("plot: {} labels for {count} series", list.len())));
+        return Err(script_error(format!(
+            "plot: {} labels for {count} series",
+            list.len()
+        )));
     }
     Ok(list)
 }
@@ -38,7 +44,10 @@ fn texts(o: &OptionMap, key: &str) -> ScriptResult<Vec<String>> {
         .enumerate()
         .map(|(k, v)| {
             v.clone().into_string().map_err(|_| {
-                script_error(format!("plot: {key}[{k}] must be a string, got {}", shown(o.engine(), v)))
+                script_error(format!(
+                    "plot: {key}[{k}] must be a string, got {}",
+                    shown(o.engine(), v)
+                ))
             })
         })
         .collect()
@@ -56,7 +65,9 @@ fn draw(ctx: &NativeCallContext, o: &OptionMap, mut spec: PlotSpec) -> ScriptRes
     Ok(())
 }
 
-const SHARED: [&str; 7] = ["file", "labels", "x_label", "y_label", "title", "x_scale", "y_scale"];
+const SHARED: [&str; 7] = [
+    "file", "labels", "x_label", "y_label", "title", "x_scale", "y_scale",
+];
 
 fn keys(extra: &[&'static str]) -> Vec<&'static str> {
     SHARED.iter().chain(extra).copied().collect()
@@ -89,10 +100,17 @@ pub mod functions {
             .enumerate()
             .map(|(k, v)| match v.clone().try_cast::<Array>() {
                 Some(row) => numbers(ctx.engine(), &format!("bar_plot values[{k}]"), &row),
-                None => Err(script_error(format!("bar_plot: values[{k}] must be an array of numbers, got {}", shown(ctx.engine(), v)))),
+                None => Err(script_error(format!(
+                    "bar_plot: values[{k}] must be an array of numbers, got {}",
+                    shown(ctx.engine(), v)
+                ))),
             })
             .collect::<ScriptResult<Vec<_>>>()?;
-        let series = labels(&o, rows.len())?.into_iter().zip(rows).map(|(label, y)| Series::new(label, Vec::new(), y)).collect();
+        let series = labels(&o, rows.len())?
+            .into_iter()
+            .zip(rows)
+            .map(|(label, y)| Series::new(label, Vec::new(), y))
+            .collect();
         let mut spec = PlotSpec::lines(o.text("file")?, "", "", series);
         spec.kind = PlotKind::Bars { categories };
         draw(&ctx, &o, spec)

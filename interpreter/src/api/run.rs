@@ -78,8 +78,11 @@ pub mod functions {
 
     #[rhai_fn(return_raw)]
     pub fn help(name: &str) -> ScriptResult<()> {
-        let text = reference::help(name)
-            .ok_or_else(|| script_error(format!("help: nothing is documented under `{name}`; help() lists the names")))?;
+        let text = reference::help(name).ok_or_else(|| {
+            script_error(format!(
+                "help: nothing is documented under `{name}`; help() lists the names"
+            ))
+        })?;
         println!("{text}");
         Ok(())
     }

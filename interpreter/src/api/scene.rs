@@ -70,7 +70,13 @@ impl SceneRef {
 fn text(s: &mut SceneRef) -> String {
     let st = s.read();
     let sc = &st.scene;
-    format!("scene({} particles, {} bonds, {} walls, t = {} s)", sc.particles.len(), sc.bonds.len(), sc.walls.len(), sc.time)
+    format!(
+        "scene({} particles, {} bonds, {} walls, t = {} s)",
+        sc.particles.len(),
+        sc.bonds.len(),
+        sc.walls.len(),
+        sc.time
+    )
 }
 
 /// Reads `#{ restitution, sliding_friction, rolling_friction }`; rigs read their `contact` with it.
@@ -82,7 +88,13 @@ pub fn read_interaction(engine: &rhai::Engine, what: &str, opts: &Map) -> Script
     Interaction::new(restitution, sliding, o.number_or("rolling_friction", 0.0)?).or_script()
 }
 
-fn interaction(ctx: NativeCallContext, s: &mut SceneRef, a: MaterialValue, b: MaterialValue, opts: Map) -> ScriptResult<()> {
+fn interaction(
+    ctx: NativeCallContext,
+    s: &mut SceneRef,
+    a: MaterialValue,
+    b: MaterialValue,
+    opts: Map,
+) -> ScriptResult<()> {
     let inter = read_interaction(ctx.engine(), "interaction", &opts)?;
     let mut st = s.write();
     let (a, b) = (st.material_id(&a.0)?, st.material_id(&b.0)?);
@@ -96,14 +108,15 @@ fn chunk(steps: u64) -> u64 {
 }
 
 fn step(s: &mut SceneRef, n: INT) -> ScriptResult<()> {
-    let steps = u64::try_from(n).map_err(|_| script_error(format!("step: the step count must be >= 0, got {n}")))?;
+    let steps =
+        u64::try_from(n).map_err(|_| script_error(format!("step: the step count must be >= 0, got {n}")))?;
     let mut st = s.write();
-    let backend = backend::select(st.backend).or_script()?;
     let mut progress = Progress::new("step", steps);
     let mut done = 0;
     while done < steps {
         let k = chunk(steps).min(steps - done);
-        guarded(|| backend.advance(&mut st.scene, k).or_script())?;
+        let kind = st.backend;
+        guarded(|| backend::with(kind, |b| b.advance(&mut st.scene, k)).or_script())?;
         done += k;
         progress.set(done, String::new);
     }
@@ -123,7 +136,9 @@ fn dt_report(s: &mut SceneRef) -> Map {
 
 fn save_vtk(ctx: NativeCallContext, s: &mut SceneRef, path: &str) -> ScriptResult<()> {
     let st = s.read();
-    RunContext::of(&ctx).vtk_frame(Path::new(path), |series| frames::write(series, &st.scene)).map_err(script_error)
+    RunContext::of(&ctx)
+        .vtk_frame(Path::new(path), |series| frames::write(series, &st.scene))
+        .map_err(script_error)
 }
 
 fn set_dt(s: &mut SceneRef, dt: f64) -> ScriptResult<()> {
@@ -151,15 +166,13 @@ impl CustomType for SceneRef {
             .with_fn("intact_bonds", bond::intact_bonds)
             .with_fn("break_log", bond::break_log)
             .with_fn("add_agglomerate", agglomerate::add_agglomerate)
-            .with_fn("critical_dt", |s: &mut SceneRef| timestep::advise(&s.read().scene).critical)
+            .with_fn("critical_dt", |s: &mut SceneRef| {
+                timestep::advise(&s.read().scene).critical
+            })
             .with_fn("dt_report", dt_report)
             .with_fn("step", step)
             .with_fn("save_vtk", save_vtk)
-            .with_get_set(
-                "dt",
-                |s: &mut SceneRef| s.read().scene.dt().or_script(),
-                set_dt,
-            )
+            .with_get_set("dt", |s: &mut SceneRef| s.read().scene.dt().or_script(), set_dt)
             .with_get_set(
                 "gravity",
                 |s: &mut SceneRef| Vec3(s.read().scene.options.gravity),
@@ -172,17 +185,21 @@ impl CustomType for SceneRef {
             )
             .with_get("time", |s: &mut SceneRef| s.read().scene.time)
             .with_get("steps", |s: &mut SceneRef| s.read().scene.steps as INT)
-            .with_get("particle_count", |s: &mut SceneRef| s.read().scene.particles.len() as INT)
+            .with_get("particle_count", |s: &mut SceneRef| {
+                s.read().scene.particles.len() as INT
+            })
             .with_get("bond_count", |s: &mut SceneRef| s.read().scene.bonds.len() as INT)
-            .with_get("microcracks", |s: &mut SceneRef| s.read().scene.bonds.microcracks as INT)
-            .with_get("kinetic_energy", |s: &mut SceneRef| s.read().scene.particles.kinetic_energy())
+            .with_get("microcracks", |s: &mut SceneRef| {
+                s.read().scene.bonds.microcracks as INT
+            })
+            .with_get("kinetic_energy", |s: &mut SceneRef| {
+                s.read().scene.particles.kinetic_energy()
+            })
             .with_get("seed", |s: &mut SceneRef| s.read().scene.options.seed as INT)
-            .with_get("backend", |s: &mut SceneRef| backend_name(s.read().backend));
+            .with_get("backend", |s: &mut SceneRef| -> ScriptResult<String> {
+                backend::with(s.read().backend, |b| Ok(b.name())).or_script()
+            });
     }
-}
-
-fn backend_name(kind: BackendKind) -> String {
-    backend::select(kind).map_or_else(|_| format!("{kind:?}").to_lowercase(), |b| b.name().to_string())
 }
 
 /// Reads `scene(#{...})` options into a scene state; also used by rigs that take a base scene.
@@ -191,10 +208,11 @@ pub fn new_scene(ctx: &NativeCallContext, opts: &Map) -> ScriptResult<SceneState
     let o = OptionMap::new(ctx.engine(), "scene", opts, &known)?;
     let run = RunContext::of(ctx);
     let backend = match o.text_opt("backend")? {
-        Some(name) => BackendKind::parse(&name).or_script()?,
+        Some(name) => name.parse::<BackendKind>().or_script()?,
         None => run.backend,
     };
-    backend::select(backend).or_script()?;
+    // Opened now, so that an unavailable backend is reported where the scene is made.
+    backend::with(backend, |_| Ok(())).or_script()?;
     let mut scene = Scene::new();
     scene.options.seed = o.count_or("seed", 0)?;
     scene.options.bonded_contact = o.flag_or("bonded_contact", scene.options.bonded_contact)?;

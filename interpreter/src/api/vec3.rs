@@ -55,9 +55,16 @@ pub mod functions {
     pub fn vec3(ctx: NativeCallContext, x: Dynamic, y: Dynamic, z: Dynamic) -> ScriptResult<Vec3> {
         let component = |name: &str, v: &Dynamic| {
             as_number(v).ok_or_else(|| {
-                script_error(format!("vec3: `{name}` must be a number, got {}", shown(ctx.engine(), v)))
+                script_error(format!(
+                    "vec3: `{name}` must be a number, got {}",
+                    shown(ctx.engine(), v)
+                ))
             })
         };
-        Ok(Vec3(DVec3::new(component("x", &x)?, component("y", &y)?, component("z", &z)?)))
+        Ok(Vec3(DVec3::new(
+            component("x", &x)?,
+            component("y", &y)?,
+            component("z", &z)?,
+        )))
     }
 }

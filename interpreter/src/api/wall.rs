@@ -24,7 +24,10 @@ impl WallHandle {
 
 fn set_velocity(w: &mut WallHandle, v: Vec3) -> ScriptResult<()> {
     if !v.0.is_finite() {
-        return Err(script_error(format!("wall: `velocity` = {}: must be finite", v.0)));
+        return Err(script_error(format!(
+            "wall: `velocity` = {}: must be finite",
+            v.0
+        )));
     }
     let mut st = w.scene.write();
     let wall = &mut st.scene.walls[w.index];
@@ -44,7 +47,9 @@ fn servo(ctx: NativeCallContext, w: &mut WallHandle, opts: Map) -> ScriptResult<
     let mut st = w.scene.write();
     let wall = &mut st.scene.walls[w.index];
     if !matches!(wall.shape, WallShape::Plate { .. }) {
-        return Err(script_error("servo: only a plate can hold a force (this wall is a cylinder)"));
+        return Err(script_error(
+            "servo: only a plate can hold a force (this wall is a cylinder)",
+        ));
     }
     wall.motion = motion;
     Ok(())
@@ -63,29 +68,49 @@ impl CustomType for WallHandle {
         b.with_name("wall")
             .on_print(text)
             .on_debug(text)
-            .with_get_set("velocity", |w: &mut WallHandle| Vec3(w.get(|x| x.velocity)), set_velocity)
+            .with_get_set(
+                "velocity",
+                |w: &mut WallHandle| Vec3(w.get(|x| x.velocity)),
+                set_velocity,
+            )
             .with_get("force", |w: &mut WallHandle| Vec3(w.get(|x| x.force)))
             .with_get("normal_force", |w: &mut WallHandle| w.get(|x| x.normal_force()))
-            .with_get("position", |w: &mut WallHandle| Vec3(w.get(|x| x.reference_point())))
-            .with_get("displacement", |w: &mut WallHandle| Vec3(w.get(|x| x.displacement)))
+            .with_get("position", |w: &mut WallHandle| {
+                Vec3(w.get(|x| x.reference_point()))
+            })
+            .with_get("displacement", |w: &mut WallHandle| {
+                Vec3(w.get(|x| x.displacement))
+            })
             .with_fn("servo", servo);
     }
 }
 
 /// Adds the wall with its material and optional starting velocity, and returns its handle.
-fn add(s: &SceneRef, shape: WallShape, material: &MaterialValue, velocity: DVec3) -> ScriptResult<WallHandle> {
+fn add(
+    s: &SceneRef,
+    shape: WallShape,
+    material: &MaterialValue,
+    velocity: DVec3,
+) -> ScriptResult<WallHandle> {
     let mut st = s.write();
     let id = st.material_id(&material.0)?;
     let w = st.scene.add_wall(shape, id).or_script()?;
     st.scene.walls[w.index()].velocity = velocity;
-    Ok(WallHandle { scene: s.clone(), index: w.index() })
+    Ok(WallHandle {
+        scene: s.clone(),
+        index: w.index(),
+    })
 }
 
 pub fn add_plate(ctx: NativeCallContext, s: &mut SceneRef, opts: Map) -> ScriptResult<WallHandle> {
     let known = ["point", "normal", "material", "radius", "velocity"];
     let o = OptionMap::new(ctx.engine(), "add_plate", &opts, &known)?;
     let radius = o.positive_opt("radius")?;
-    let shape = WallShape::Plate { point: o.vec3("point")?, normal: o.vec3("normal")?, radius };
+    let shape = WallShape::Plate {
+        point: o.vec3("point")?,
+        normal: o.vec3("normal")?,
+        radius,
+    };
     let material = o.object::<MaterialValue>("material", "a material")?;
     add(s, shape, &material, o.vec3_or("velocity", DVec3::ZERO)?)
 }

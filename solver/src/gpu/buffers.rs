@@ -9,6 +9,7 @@ use super::device::GpuDevice;
 use crate::error::SolverError;
 use std::collections::BTreeMap;
 
+#[derive(Default)]
 pub struct Buffers {
     /// Each buffer with the length of its contents: bindings cover exactly that, so a kernel's
     /// arrayLength() is the element count even where the buffer is padded to the minimum size.
@@ -22,15 +23,17 @@ const USAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
     .union(wgpu::BufferUsages::INDIRECT);
 
 impl Buffers {
-    pub fn new() -> Self {
-        Buffers { map: BTreeMap::new() }
-    }
-
     /// Creates `name` with `bytes` of contents. An empty array still gets one element of
     /// `elem` bytes (and at least 16): bindings may be neither empty nor smaller than the type.
-    fn create(&mut self, gpu: &GpuDevice, name: &'static str, bytes: &[u8], elem: usize) -> Result<(), SolverError> {
+    fn create(
+        &mut self,
+        gpu: &GpuDevice,
+        name: &'static str,
+        bytes: &[u8],
+        elem: usize,
+    ) -> Result<(), SolverError> {
         let size = (bytes.len().max(elem) as u64).max(16).next_multiple_of(4);
-        let limit = gpu.limits.max_storage_buffer_binding_size as u64;
+        let limit = gpu.limits.max_storage_buffer_binding_size;
         if size > limit {
             return Err(SolverError::Gpu(format!(
                 "array `{name}` needs {:.1} MiB, more than this adapter binds at once ({:.1} MiB): \
@@ -63,13 +66,28 @@ impl Buffers {
     }
 
     /// Creates `name` holding the Pod slice `data`.
-    pub fn create_from<T: bytemuck::Pod>(&mut self, gpu: &GpuDevice, name: &'static str, data: &[T]) -> Result<(), SolverError> {
+    pub fn create_from<T: bytemuck::Pod>(
+        &mut self,
+        gpu: &GpuDevice,
+        name: &'static str,
+        data: &[T],
+    ) -> Result<(), SolverError> {
         self.create(gpu, name, bytemuck::cast_slice(data), std::mem::size_of::<T>())
     }
 
     /// Creates `name` with `count` zeroed elements of `T`.
-    pub fn create_zeroed<T: bytemuck::Pod>(&mut self, gpu: &GpuDevice, name: &'static str, count: usize) -> Result<(), SolverError> {
-        self.create(gpu, name, &vec![0u8; count * std::mem::size_of::<T>()], std::mem::size_of::<T>())
+    pub fn create_zeroed<T: bytemuck::Pod>(
+        &mut self,
+        gpu: &GpuDevice,
+        name: &'static str,
+        count: usize,
+    ) -> Result<(), SolverError> {
+        self.create(
+            gpu,
+            name,
+            &vec![0u8; count * std::mem::size_of::<T>()],
+            std::mem::size_of::<T>(),
+        )
     }
 
     /// The binding of `name`: its contents, or the whole (minimum-size) buffer of an empty array,
@@ -95,13 +113,18 @@ impl Buffers {
 
     /// The buffer `name`, which the caller created.
     pub fn buffer(&self, name: &str) -> &wgpu::Buffer {
-        &self.map.get(name).unwrap_or_else(|| panic!("no buffer `{name}`")).0
+        &self
+            .map
+            .get(name)
+            .unwrap_or_else(|| panic!("no buffer `{name}`"))
+            .0
     }
 
     /// Overwrites the start of `name` with `data`.
     pub fn write<T: bytemuck::Pod>(&self, gpu: &GpuDevice, name: &str, data: &[T]) {
         if !data.is_empty() {
-            gpu.queue.write_buffer(self.buffer(name), 0, bytemuck::cast_slice(data));
+            gpu.queue
+                .write_buffer(self.buffer(name), 0, bytemuck::cast_slice(data));
         }
     }
 

@@ -82,7 +82,10 @@ fn rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
 /// Every adapter that can run the compute passes, best first.
 pub fn list_adapters() -> Vec<AdapterSummary> {
     let mut found: Vec<wgpu::Adapter> =
-        pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all())).into_iter().filter(usable).collect();
+        pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()))
+            .into_iter()
+            .filter(usable)
+            .collect();
     found.sort_by_key(|a| rank(&a.get_info()));
     found.iter().map(|a| summary(&a.get_info())).collect()
 }
@@ -100,12 +103,15 @@ impl GpuDevice {
     pub fn open(preference: AdapterPreference) -> Result<GpuDevice, SolverError> {
         let instance = instance();
         let mut adapters: Vec<wgpu::Adapter> =
-            pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all())).into_iter().filter(usable).collect();
+            pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
+                .into_iter()
+                .filter(usable)
+                .collect();
         adapters.sort_by_key(|a| rank(&a.get_info()));
         let all: Vec<AdapterSummary> = adapters.iter().map(|a| summary(&a.get_info())).collect();
-        let chosen = adapters
-            .into_iter()
-            .find(|a| preference == AdapterPreference::Any || a.get_info().device_type != wgpu::DeviceType::Cpu);
+        let chosen = adapters.into_iter().find(|a| {
+            preference == AdapterPreference::Any || a.get_info().device_type != wgpu::DeviceType::Cpu
+        });
         let Some(adapter) = chosen else {
             return Err(SolverError::Gpu(if all.is_empty() {
                 "no GPU adapter found (no Vulkan, Metal, DX12 or GL driver with compute shaders); \
@@ -127,7 +133,12 @@ impl GpuDevice {
             ..Default::default()
         }))
         .map_err(|e| SolverError::Gpu(format!("cannot open a device on {info}: {e}")))?;
-        Ok(GpuDevice { device, queue, limits, adapter: info })
+        Ok(GpuDevice {
+            device,
+            queue,
+            limits,
+            adapter: info,
+        })
     }
 
     /// Waits until the queue has finished all submitted work.

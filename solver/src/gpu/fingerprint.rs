@@ -28,7 +28,8 @@ impl Hasher {
     }
 
     fn bools(&mut self, v: &[bool]) {
-        v.chunks(64).for_each(|c| self.word(c.iter().fold(0u64, |a, &b| (a << 1) | b as u64)));
+        v.chunks(64)
+            .for_each(|c| self.word(c.iter().fold(0u64, |a, &b| (a << 1) | b as u64)));
     }
 }
 
@@ -53,6 +54,7 @@ pub fn fingerprint(scene: &Scene) -> u64 {
     let b = &scene.bonds;
     h.word(b.len() as u64);
     h.bools(&b.intact);
+    h.bools(&b.evaluated);
     h.vecs(&b.shear);
     h.vecs(&b.torsion);
     h.vecs(&b.bending);

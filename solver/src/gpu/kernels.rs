@@ -12,7 +12,7 @@ use wgpu::naga;
 pub struct Kernel {
     pub label: String,
     pub pipeline: wgpu::ComputePipeline,
-    pub bindings: Vec<(String, u32)>,
+    pub bindings: Bindings,
 }
 
 impl Kernel {
@@ -24,9 +24,13 @@ impl Kernel {
     ) -> Result<wgpu::BindGroup, SolverError> {
         let mut entries = Vec::with_capacity(self.bindings.len());
         for (name, binding) in &self.bindings {
-            let resource = resolve(name)
-                .ok_or_else(|| SolverError::Gpu(format!("kernel `{}` needs a buffer named `{name}`", self.label)))?;
-            entries.push(wgpu::BindGroupEntry { binding: *binding, resource });
+            let resource = resolve(name).ok_or_else(|| {
+                SolverError::Gpu(format!("kernel `{}` needs a buffer named `{name}`", self.label))
+            })?;
+            entries.push(wgpu::BindGroupEntry {
+                binding: *binding,
+                resource,
+            });
         }
         gpu.checked(&format!("binding kernel `{}`", self.label), || {
             gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -38,13 +42,19 @@ impl Kernel {
     }
 }
 
+/// (name, binding number) of each global an entry point uses.
+pub type Bindings = Vec<(String, u32)>;
+
 /// Entry points and the names of the global bindings each one uses, from naga's analysis.
-pub fn entry_bindings(source: &str) -> Result<Vec<(String, Vec<(String, u32)>)>, SolverError> {
+pub fn entry_bindings(source: &str) -> Result<Vec<(String, Bindings)>, SolverError> {
     let module = naga::front::wgsl::parse_str(source)
         .map_err(|e| SolverError::Gpu(format!("WGSL does not parse: {}", e.emit_to_string(source))))?;
-    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-        .validate(&module)
-        .map_err(|e| SolverError::Gpu(format!("WGSL does not validate: {}", e.emit_to_string(source))))?;
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .map_err(|e| SolverError::Gpu(format!("WGSL does not validate: {}", e.emit_to_string(source))))?;
     let mut out = Vec::new();
     for (index, ep) in module.entry_points.iter().enumerate() {
         let uses = info.get_entry_point(index);
@@ -52,7 +62,10 @@ pub fn entry_bindings(source: &str) -> Result<Vec<(String, Vec<(String, u32)>)>,
         for (handle, var) in module.global_variables.iter() {
             if let (Some(rb), false) = (&var.binding, uses[handle].is_empty()) {
                 if rb.group != 0 {
-                    return Err(SolverError::Gpu(format!("entry `{}`: only bind group 0 is used", ep.name)));
+                    return Err(SolverError::Gpu(format!(
+                        "entry `{}`: only bind group 0 is used",
+                        ep.name
+                    )));
                 }
                 let name = var.name.clone().unwrap_or_default();
                 names.push((name, rb.binding));
@@ -76,16 +89,24 @@ pub fn compile(gpu: &GpuDevice, label: &str, source: &str) -> Result<HashMap<Str
     for (entry, bindings) in entries {
         let full = format!("{label}::{entry}");
         let pipeline = gpu.checked(&format!("creating pipeline `{full}`"), || {
-            gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(&full),
-                layout: None,
-                module: &module,
-                entry_point: Some(&entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
+            gpu.device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(&full),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some(&entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
         })?;
-        kernels.insert(entry, Kernel { label: full, pipeline, bindings });
+        kernels.insert(
+            entry,
+            Kernel {
+                label: full,
+                pipeline,
+                bindings,
+            },
+        );
     }
     Ok(kernels)
 }

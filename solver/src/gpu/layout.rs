@@ -35,9 +35,9 @@ pub struct SceneParams {
     pub attractive: u32,
     pub bonded_contact: u32,
     pub quantum: f32,
+    pub seed_lo: u32,
+    pub seed_hi: u32,
     pub pad0: u32,
-    pub pad1: u32,
-    pub pad2: u32,
 }
 
 #[repr(C)]
@@ -100,6 +100,109 @@ pub struct ReduceBlock {
     pub out: u32,
 }
 
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Bond {
+    pub a: u32,
+    pub b: u32,
+    pub model: u32,
+    pub scene: u32,
+    pub diameter: f32,
+    pub length0: f32,
+    pub length0_q2_int: u32,
+    pub length0_q2_frac: f32,
+}
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct BondBreak {
+    pub midpoint_grid: [i32; 4],
+    pub midpoint_off: [f32; 4],
+    pub ratio: f32,
+    pub step: u32,
+    pub mode: u32,
+    pub pad: u32,
+}
+
+/// f32 twin of scene::BondModel with its law flattened (shaders/model/bond_step.wgsl).
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct BondModel {
+    pub youngs: f32,
+    pub poisson: f32,
+    pub damping: f32,
+    pub law: u32,
+    pub tensile_strength: f32,
+    pub shear_strength: f32,
+    pub yield_stress: f32,
+    pub compression_ratio: f32,
+    pub shear_yield_stress: f32,
+    pub weakening: f32,
+    pub breakage_strain: f32,
+    pub compression_breakage_strain: f32,
+    pub shear_cap: u32,
+}
+
+/// A limit in f32: an infinite one (a criterion switched off) becomes the largest f32, which no
+/// stress exceeds and which the device can hold without special values.
+fn limit(x: f64) -> f32 {
+    (x as f32).min(f32::MAX)
+}
+
+impl From<&crate::scene::BondModel> for BondModel {
+    fn from(m: &crate::scene::BondModel) -> Self {
+        use crate::gpu::shader::{BOND_ELASTIC, BOND_ELASTOPLASTIC, BOND_MICROCRACKING};
+        use crate::scene::BondLaw;
+        let base = BondModel {
+            youngs: m.youngs as f32,
+            poisson: m.poisson as f32,
+            damping: m.damping as f32,
+            ..Default::default()
+        };
+        match m.law {
+            BondLaw::Elastic {
+                tensile_strength,
+                shear_strength,
+            } => BondModel {
+                law: BOND_ELASTIC,
+                tensile_strength: limit(tensile_strength),
+                shear_strength: limit(shear_strength),
+                ..base
+            },
+            BondLaw::Elastoplastic {
+                yield_stress,
+                compression_ratio,
+                breakage_strain,
+                compression_breakage_strain,
+                shear_cap,
+            } => BondModel {
+                law: BOND_ELASTOPLASTIC,
+                yield_stress: limit(yield_stress),
+                compression_ratio: compression_ratio as f32,
+                breakage_strain: limit(breakage_strain),
+                compression_breakage_strain: compression_breakage_strain.map_or(0.0, limit),
+                shear_cap: shear_cap as u32,
+                ..base
+            },
+            BondLaw::Microcracking {
+                yield_stress,
+                compression_ratio,
+                shear_yield_stress,
+                weakening,
+                breakage_strain,
+            } => BondModel {
+                law: BOND_MICROCRACKING,
+                yield_stress: limit(yield_stress),
+                compression_ratio: compression_ratio as f32,
+                shear_yield_stress: limit(shear_yield_stress),
+                weakening: weakening as f32,
+                breakage_strain: limit(breakage_strain),
+                ..base
+            },
+        }
+    }
+}
+
 /// f32 twin of scene::PairConstants (shaders/model/hertz_mindlin.wgsl).
 #[repr(C)]
 #[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
@@ -134,7 +237,10 @@ pub fn vec4(v: glam::DVec3, w: f32) -> [f32; 4] {
 pub fn to_grid(x: glam::DVec3, h: f64) -> ([i32; 4], [f32; 4]) {
     let q = (x / h).round();
     let off = (x - q * h).as_vec3();
-    ([q.x as i32, q.y as i32, q.z as i32, 0], [off.x, off.y, off.z, 0.0])
+    (
+        [q.x as i32, q.y as i32, q.z as i32, 0],
+        [off.x, off.y, off.z, 0.0],
+    )
 }
 
 /// The f64 value of a grid point.
@@ -148,7 +254,7 @@ pub fn xyz(v: [f32; 4]) -> glam::DVec3 {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
     use crate::gpu::shader;
     use std::mem::{offset_of, size_of};
@@ -160,27 +266,130 @@ pub(crate) mod tests {
         };
     }
 
-    /// Every host struct with its WGSL twin: name, size and field offsets.
-    pub(crate) fn host_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+    /// A struct's name, size and (field, offset) list.
+    type HostLayout = (&'static str, usize, Vec<(&'static str, usize)>);
+
+    /// Every host struct with its WGSL twin.
+    fn host_layouts() -> Vec<HostLayout> {
         vec![
-            fields!(Particle { radius, mass, inertia, material, scene, fixed }),
-            fields!(SceneParams {
-                gravity, domain_lo, domain_hi, particle_base, particle_count, wall_base, wall_count,
-                material_base, material_count, pair_base, bond_base, bond_count, local_damping,
-                attractive, bonded_contact, quantum, pad0, pad1, pad2
+            fields!(Particle {
+                radius,
+                mass,
+                inertia,
+                material,
+                scene,
+                fixed
             }),
-            fields!(SceneStatus { started, steps, halted, pad }),
+            fields!(SceneParams {
+                gravity,
+                domain_lo,
+                domain_hi,
+                particle_base,
+                particle_count,
+                wall_base,
+                wall_count,
+                material_base,
+                material_count,
+                pair_base,
+                bond_base,
+                bond_count,
+                local_damping,
+                attractive,
+                bonded_contact,
+                quantum,
+                seed_lo,
+                seed_hi,
+                pad0
+            }),
+            fields!(SceneStatus {
+                started,
+                steps,
+                halted,
+                pad
+            }),
             fields!(Control {
-                paused, building, pairs, capacity, needed, builds, particles, bucket_mask, gated_a,
-                gated_b, gated_end, templates
+                paused,
+                building,
+                pairs,
+                capacity,
+                needed,
+                builds,
+                particles,
+                bucket_mask,
+                gated_a,
+                gated_b,
+                gated_end,
+                templates
             }),
             fields!(Wall {
-                point_grid, point_off, normal, velocity, travel_grid, travel_off, force, moment, kind,
-                motion, material, scene, servo_target, servo_gain, servo_max_speed, slot_base,
-                partial_base, partial_count, pad0, pad1
+                point_grid,
+                point_off,
+                normal,
+                velocity,
+                travel_grid,
+                travel_off,
+                force,
+                moment,
+                kind,
+                motion,
+                material,
+                scene,
+                servo_target,
+                servo_gain,
+                servo_max_speed,
+                slot_base,
+                partial_base,
+                partial_count,
+                pad0,
+                pad1
             }),
-            fields!(ReduceBlock { wall, start, end, out }),
-            fields!(PairConstants { e_star, g_star, beta, mu_s, mu_r, tangential_ratio }),
+            fields!(ReduceBlock {
+                wall,
+                start,
+                end,
+                out
+            }),
+            fields!(PairConstants {
+                e_star,
+                g_star,
+                beta,
+                mu_s,
+                mu_r,
+                tangential_ratio
+            }),
+            fields!(Bond {
+                a,
+                b,
+                model,
+                scene,
+                diameter,
+                length0,
+                length0_q2_int,
+                length0_q2_frac
+            }),
+            fields!(BondBreak {
+                midpoint_grid,
+                midpoint_off,
+                ratio,
+                step,
+                mode,
+                pad
+            }),
+            fields!(BondModel {
+                youngs,
+                poisson,
+                damping,
+                law,
+                tensile_strength,
+                shear_strength,
+                yield_stress,
+                compression_ratio,
+                shear_yield_stress,
+                weakening,
+                breakage_strain,
+                compression_breakage_strain,
+                shear_cap
+            }),
         ]
     }
 
@@ -201,9 +410,14 @@ pub(crate) mod tests {
             };
             // An array stride is the size rounded up to the alignment: that is what Rust's size is.
             let stride = layouter[handle].to_stride() as usize;
-            assert_eq!(size, stride, "{name}: Rust size {size} vs WGSL stride {stride} (span {span})");
-            let wgsl: Vec<(&str, usize)> =
-                members.iter().map(|m| (m.name.as_deref().unwrap_or(""), m.offset as usize)).collect();
+            assert_eq!(
+                size, stride,
+                "{name}: Rust size {size} vs WGSL stride {stride} (span {span})"
+            );
+            let wgsl: Vec<(&str, usize)> = members
+                .iter()
+                .map(|m| (m.name.as_deref().unwrap_or(""), m.offset as usize))
+                .collect();
             assert_eq!(fields, wgsl, "{name}: field names and offsets differ");
         }
     }

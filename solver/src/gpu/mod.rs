@@ -5,11 +5,18 @@
 //! the end: positions, velocities, forces, wall forces and travel, and the contact lists with
 //! their history in the CPU's format, so either backend can continue from the other's state.
 //!
-//! Precision: positions are scene-local, stored as i32 quanta of about r_min/1024 plus an f32
-//! offset (shaders/layout.wgsl), so x += v·Δt keeps small steps and overlaps are exact integer
-//! differences plus one rounding; velocities, forces and the tangential springs are f32. Expected relative error against the f64 CPU backend: ~1e-6 per
-//! step in the forces, a few 1e-5 in impact maxima over a thousand steps (gpu_validation.rs
-//! measures it).
+//! Precision: positions are scene-local, stored as i32 quanta of about r_min/65536 plus an f32
+//! offset (shaders/layout.wgsl), so x += v·Δt keeps small steps and nearby positions subtract
+//! exactly in their integer part; bond stretches come from exact integer squares (bond.wgsl);
+//! velocities, forces, springs and stresses are f32. What remains is f32 round-off in the force
+//! laws (≤ 1e-5 relative per evaluation, tests/model_agreement.rs) and in an overlap, which is a
+//! difference of lengths of the size of the radii: its relative error is about 4ε₃₂·R/δ
+//! (ε₃₂ = 2⁻²⁴), so 5e-5 at the peak of a 0.1 m sphere that overlaps by 5e-4 of its radius and far
+//! less for grains. tests/gpu_validation.rs measures the errors against the CPU backend.
+//!
+//! Device memory: ≈ 230 B per particle, 68 B per particle and wall (every particle has a slot per
+//! wall of its scene), 96 B per pair slot (1.5 × the pairs at upload + 1024 slots; more when a
+//! build needs them) and 216 B per bond; `device_bytes` sums what is allocated.
 
 pub mod buffers;
 pub mod device;
@@ -44,7 +51,11 @@ impl GpuBackend {
     pub fn new(preference: AdapterPreference) -> Result<Self, SolverError> {
         let gpu = GpuDevice::open(preference)?;
         let kernels = Kernels::new(&gpu)?;
-        Ok(GpuBackend { gpu, kernels, state: None })
+        Ok(GpuBackend {
+            gpu,
+            kernels,
+            state: None,
+        })
     }
 
     pub fn adapter(&self) -> &AdapterSummary {
@@ -77,15 +88,28 @@ impl GpuBackend {
             let state = self.state.as_ref().expect("uploaded");
             let refs: Vec<&Scene> = scenes.iter().collect();
             state.send_settings(&self.gpu, &refs, &halted);
-            let todo = left.iter().zip(&halted).filter(|(_, &h)| !h).map(|(&l, _)| l).max().unwrap_or(0);
+            let todo = left
+                .iter()
+                .zip(&halted)
+                .filter(|(_, &h)| !h)
+                .map(|(&l, _)| l)
+                .max()
+                .unwrap_or(0);
             state.run(&self.gpu, todo)?;
-            let (control, status, trouble) = state.read_progress(&self.gpu)?;
+            let state::Progress {
+                control,
+                status,
+                trouble,
+            } = state.read_progress(&self.gpu)?;
             let back = state.read_state(&self.gpu, control.pairs as usize)?;
+            // A build renews the lists of every scene of the batch.
+            let builds = (control.builds - state.builds_seen) as u64;
             for (k, scene) in scenes.iter_mut().enumerate() {
                 if halted[k] {
                     continue;
                 }
                 back.unpack(scene, &state.spans[k]);
+                scene.contacts.builds += builds;
                 scene.started = status[k].started != 0;
                 let dt = scene.dt()?;
                 for _ in 0..status[k].steps {
@@ -96,6 +120,7 @@ impl GpuBackend {
                 halted[k] = status[k].halted != 0 || trouble[k][0] != 0;
             }
             let state = self.state.as_mut().expect("uploaded");
+            state.builds_seen = control.builds;
             state.fingerprints = scenes.iter().map(fingerprint).collect();
             if control.paused != 0 {
                 // The lists outgrew their slots: go on from this step with room to spare.
@@ -131,7 +156,10 @@ impl GpuBackend {
         let same = self.state.as_ref().is_some_and(|s| {
             capacity.is_none()
                 && s.fingerprints.len() == scenes.len()
-                && s.fingerprints.iter().zip(scenes.iter()).all(|(f, sc)| *f == fingerprint(sc))
+                && s.fingerprints
+                    .iter()
+                    .zip(scenes.iter())
+                    .all(|(f, sc)| *f == fingerprint(sc))
         });
         if same {
             return Ok(());
@@ -140,7 +168,9 @@ impl GpuBackend {
         let mut pairs = 0;
         for scene in scenes.iter_mut() {
             let n = scene.particles.len();
-            if scene.bonds.per_particle_offsets.len() != n + 1 || scene.bonds.per_particle.len() != 2 * scene.bonds.len() {
+            if scene.bonds.per_particle_offsets.len() != n + 1
+                || scene.bonds.per_particle.len() != 2 * scene.bonds.len()
+            {
                 scene.bonds.index_by_particle(n);
             }
             let c = &scene.contacts;
@@ -166,9 +196,17 @@ impl GpuBackend {
 /// Prefixes a blow-up with the scene's place in the batch.
 fn name_scene(e: SolverError, k: usize, many: bool) -> SolverError {
     match e {
-        SolverError::BlowUp { step, time, what, cause } if many => {
-            SolverError::BlowUp { step, time, what: format!("scene {k} of the batch: {what}"), cause }
-        }
+        SolverError::BlowUp {
+            step,
+            time,
+            what,
+            cause,
+        } if many => SolverError::BlowUp {
+            step,
+            time,
+            what: format!("scene {k} of the batch: {what}"),
+            cause,
+        },
         e => e,
     }
 }

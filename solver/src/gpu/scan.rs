@@ -30,7 +30,10 @@ impl ScanPlan {
         loop {
             let n = levels.last().unwrap().count;
             let sums = n.div_ceil(block).max(1);
-            levels.push(Level { offset: scratch, count: sums });
+            levels.push(Level {
+                offset: scratch,
+                count: sums,
+            });
             scratch = (scratch + sums).next_multiple_of(align);
             if n <= block {
                 break;
@@ -56,8 +59,15 @@ mod tests {
         let counts: Vec<u64> = p.levels.iter().map(|l| l.count).collect();
         assert_eq!(counts, vec![b * b + 1, b + 1, 2, 1]);
         assert_eq!(p.scanned(), 3);
-        assert!(p.levels.windows(2).skip(1).all(|w| w[1].offset >= w[0].offset + w[0].count));
+        assert!(p
+            .levels
+            .windows(2)
+            .skip(1)
+            .all(|w| w[1].offset >= w[0].offset + w[0].count));
         let small = ScanPlan::new(5, 64);
-        assert_eq!(small.levels.iter().map(|l| l.count).collect::<Vec<_>>(), vec![5, 1]);
+        assert_eq!(
+            small.levels.iter().map(|l| l.count).collect::<Vec<_>>(),
+            vec![5, 1]
+        );
     }
 }

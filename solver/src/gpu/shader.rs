@@ -1,7 +1,10 @@
 //! WGSL sources and how they are put together. A module is the generated prelude (constants that
 //! Rust owns, so no number is typed twice), the shared layout, every model function, then one pass.
 
+use crate::model::bond_frame::ANTIPARALLEL;
+use crate::model::counter_rng;
 use crate::model::DAMPING_PREFACTOR;
+use crate::scene::FailureMode;
 
 /// Threads per workgroup of every kernel.
 pub const WORKGROUP: u32 = 64;
@@ -31,10 +34,55 @@ pub const WALL_CYLINDER: u32 = 1;
 pub const MOTION_PRESCRIBED: u32 = 0;
 pub const MOTION_SERVO: u32 = 1;
 
+/// Bond law codes in `BondModel::law` (shaders/model/bond_step.wgsl).
+pub const BOND_ELASTIC: u32 = 0;
+pub const BOND_ELASTOPLASTIC: u32 = 1;
+pub const BOND_MICROCRACKING: u32 = 2;
+
+/// Failure modes by their code on the device (the index here).
+pub const FAILURE_MODES: [FailureMode; 5] = [
+    FailureMode::Tension,
+    FailureMode::Shear,
+    FailureMode::Bending,
+    FailureMode::Torsion,
+    FailureMode::Compression,
+];
+
 /// Model functions (shaders/model/<stem>.wgsl, twins of solver/src/model/<stem>.rs).
 pub const MODELS: &[(&str, &str)] = &[
-    ("hertz_mindlin", include_str!("../../../shaders/model/hertz_mindlin.wgsl")),
-    ("wall_contact", include_str!("../../../shaders/model/wall_contact.wgsl")),
+    (
+        "hertz_mindlin",
+        include_str!("../../../shaders/model/hertz_mindlin.wgsl"),
+    ),
+    (
+        "wall_contact",
+        include_str!("../../../shaders/model/wall_contact.wgsl"),
+    ),
+    (
+        "counter_rng",
+        include_str!("../../../shaders/model/counter_rng.wgsl"),
+    ),
+    (
+        "bond_frame",
+        include_str!("../../../shaders/model/bond_frame.wgsl"),
+    ),
+    (
+        "bond_elastic",
+        include_str!("../../../shaders/model/bond_elastic.wgsl"),
+    ),
+    (
+        "bond_elastoplastic",
+        include_str!("../../../shaders/model/bond_elastoplastic.wgsl"),
+    ),
+    (
+        "bond_microcracking",
+        include_str!("../../../shaders/model/bond_microcracking.wgsl"),
+    ),
+    (
+        "bond_damping",
+        include_str!("../../../shaders/model/bond_damping.wgsl"),
+    ),
+    ("bond_step", include_str!("../../../shaders/model/bond_step.wgsl")),
 ];
 
 /// Structs shared by the passes (twin of layout.rs).
@@ -42,10 +90,14 @@ pub const LAYOUT: &str = include_str!("../../../shaders/layout.wgsl");
 
 /// Passes: entry points and their bindings.
 pub const PASSES: &[(&str, &str)] = &[
-    ("neighbours", include_str!("../../../shaders/pass/neighbours.wgsl")),
+    (
+        "neighbours",
+        include_str!("../../../shaders/pass/neighbours.wgsl"),
+    ),
     ("scan", include_str!("../../../shaders/pass/scan.wgsl")),
     ("contact", include_str!("../../../shaders/pass/contact.wgsl")),
     ("wall", include_str!("../../../shaders/pass/wall.wgsl")),
+    ("bond", include_str!("../../../shaders/pass/bond.wgsl")),
     ("integrate", include_str!("../../../shaders/pass/integrate.wgsl")),
     ("wall_sum", include_str!("../../../shaders/pass/wall_sum.wgsl")),
     ("step_end", include_str!("../../../shaders/pass/step_end.wgsl")),
@@ -72,6 +124,19 @@ pub fn prelude() -> String {
     s += &u("MOTION_SERVO", MOTION_SERVO);
     s += &f("DAMPING_PREFACTOR", DAMPING_PREFACTOR as f32);
     s += &f("F32_MAX", f32::MAX);
+    s += &f("PI", std::f32::consts::PI);
+    s += &f("ANTIPARALLEL", ANTIPARALLEL as f32);
+    s += &u("PHILOX_M0", counter_rng::M0);
+    s += &u("PHILOX_M1", counter_rng::M1);
+    s += &u("PHILOX_W0", counter_rng::W0);
+    s += &u("PHILOX_W1", counter_rng::W1);
+    s += &u("PHILOX_ROUNDS", counter_rng::ROUNDS);
+    s += &u("BOND_ELASTIC", BOND_ELASTIC);
+    s += &u("BOND_ELASTOPLASTIC", BOND_ELASTOPLASTIC);
+    s += &u("BOND_MICROCRACKING", BOND_MICROCRACKING);
+    for (code, mode) in FAILURE_MODES.iter().enumerate() {
+        s += &u(&format!("FAILURE_{}", mode.name().to_uppercase()), code as u32);
+    }
     s
 }
 
@@ -87,7 +152,10 @@ pub fn library() -> String {
 
 /// The complete module of one pass.
 pub fn pass_module(pass: &str) -> Option<String> {
-    PASSES.iter().find(|(name, _)| *name == pass).map(|(_, src)| library() + src)
+    PASSES
+        .iter()
+        .find(|(name, _)| *name == pass)
+        .map(|(_, src)| library() + src)
 }
 
 #[cfg(test)]
@@ -98,9 +166,12 @@ mod tests {
     fn validate(name: &str, source: &str) -> (naga::Module, naga::valid::ModuleInfo) {
         let module = naga::front::wgsl::parse_str(source)
             .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
-        let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        let info = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
         (module, info)
     }
 

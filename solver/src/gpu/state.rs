@@ -6,7 +6,7 @@
 use super::buffers::{cast, Buffers};
 use super::device::GpuDevice;
 use super::kernels::{groups, split_groups, Kernel, Kernels};
-use super::layout::{Control, SceneStatus, Wall};
+use super::layout::{BondBreak, Control, SceneStatus, Wall};
 use super::pack::{totals, Columns, Readback, Settings, Span};
 use super::scan::ScanPlan;
 use super::shader::{ARGS_PAIRS_BUILD, ARGS_PAIRS_STEP, NONE, SCAN_BLOCK};
@@ -46,10 +46,21 @@ impl Gated {
     }
 }
 
+/// Where the device got to: the list builds and pauses, each scene's steps and halt, and each
+/// scene's health flags with the first particle that raised one.
+pub struct Progress {
+    pub control: Control,
+    pub status: Vec<SceneStatus>,
+    pub trouble: Vec<[u32; 2]>,
+}
+
 pub struct DeviceState {
     pub buffers: Buffers,
     pub spans: Vec<Span>,
     pub particles: usize,
+    pub bonds: usize,
+    /// List builds the device had made when last read (Control::builds counts all of them).
+    pub builds_seen: u32,
     /// Fingerprints of the host scenes this state was made from or last written back to.
     pub fingerprints: Vec<u64>,
     dispatches: Vec<Dispatch>,
@@ -62,7 +73,13 @@ pub fn capacity_for(needed: usize) -> usize {
 
 impl DeviceState {
     /// Uploads `scenes` (contact lists valid, bond index built) with room for `capacity` pairs.
-    pub fn new(gpu: &GpuDevice, kernels: &Kernels, scenes: &[&Scene], spans: Vec<Span>, capacity: usize) -> Result<Self, SolverError> {
+    pub fn new(
+        gpu: &GpuDevice,
+        kernels: &Kernels,
+        scenes: &[&Scene],
+        spans: Vec<Span>,
+        capacity: usize,
+    ) -> Result<Self, SolverError> {
         let c = Columns::new(scenes, &spans);
         let settings = Settings::new(scenes, &spans);
         let t = totals(&spans);
@@ -75,7 +92,10 @@ impl DeviceState {
         let scan_pairs = ScanPlan::new(n as u64 + 1, align);
         let scan_reverse = ScanPlan::new(n as u64 + 1, align);
 
-        let mut gated = Gated { templates: Vec::new(), after_count: None };
+        let mut gated = Gated {
+            templates: Vec::new(),
+            after_count: None,
+        };
         let g_buckets = gated.slot(groups(buckets as u32 + 1));
         let g_particles_a = gated.slot(groups(n as u32));
         let scan_buckets_slots = scan_slots(&mut gated, &scan_buckets);
@@ -88,7 +108,7 @@ impl DeviceState {
         let gated_b = FIXED_SLOTS + gated.after_count.unwrap_or(0) as u32;
         let gated_end = FIXED_SLOTS + gated.templates.len() as u32;
         let mut args: Vec<[u32; 3]> = vec![groups(pairs as u32), [0, 1, 1]];
-        args.extend(std::iter::repeat([0, 1, 1]).take(gated.templates.len()));
+        args.extend(std::iter::repeat_n([0, 1, 1], gated.templates.len()));
         args.extend(gated.templates.iter().cloned());
         let control = Control {
             paused: 0,
@@ -105,7 +125,7 @@ impl DeviceState {
             templates: gated_end,
         };
 
-        let mut b = Buffers::new();
+        let mut b = Buffers::default();
         b.create_from(gpu, "control", &[control])?;
         b.create_from(gpu, "rebuild_request", &[0u32])?;
         b.create_from(gpu, "args", &args)?;
@@ -162,16 +182,30 @@ impl DeviceState {
         b.create_zeroed::<[f32; 4]>(gpu, "partial_moment", settings.partials)?;
         b.create_from(gpu, "bond_offsets", &c.bond_offsets)?;
         b.create_from(gpu, "bond_list", &c.bond_list)?;
-        b.create_from(gpu, "bond_ends", &c.bond_ends)?;
+        b.create_from(gpu, "bonds", &c.bonds)?;
+        b.create_from(gpu, "bond_models", &settings.bond_models)?;
+        b.create_from(gpu, "bond_axis", &c.bond_axis)?;
+        b.create_from(gpu, "bond_shear", &c.bond_shear)?;
+        b.create_from(gpu, "bond_torsion", &c.bond_torsion)?;
+        b.create_from(gpu, "bond_bending", &c.bond_bending)?;
         b.create_from(gpu, "bond_intact", &c.bond_intact)?;
+        b.create_from(gpu, "bond_events", &c.bond_events)?;
+        b.create_from(gpu, "bond_evaluated", &c.bond_evaluated)?;
         for name in ["bond_force_on_a", "bond_torque_on_a", "bond_torque_on_b"] {
             b.create_zeroed::<[f32; 4]>(gpu, name, t.bonds)?;
         }
+        b.create_zeroed::<BondBreak>(gpu, "bond_break", t.bonds)?;
+        b.create_zeroed::<f32>(gpu, "bond_released", t.bonds)?;
         b.create_zeroed::<u32>(gpu, "scan_buckets", scan_buckets.scratch as usize)?;
         b.create_zeroed::<u32>(gpu, "scan_pairs", scan_pairs.scratch as usize)?;
         b.create_zeroed::<u32>(gpu, "scan_reverse", scan_reverse.scratch as usize)?;
 
-        let mut d = Recorder { gpu, kernels, buffers: &b, list: Vec::new() };
+        let mut d = Recorder {
+            gpu,
+            kernels,
+            buffers: &b,
+            list: Vec::new(),
+        };
         let one = Size::Direct([1, 1, 1]);
         let per_particle = Size::Direct(groups(n as u32));
         d.add("neighbours", "check_moved", per_particle)?;
@@ -190,19 +224,42 @@ impl DeviceState {
         d.add("neighbours", "commit", Size::Indirect(g_particles_b))?;
         d.add("contact", "pairs", Size::Indirect(ARGS_PAIRS_STEP))?;
         if !c.wall_slot_wall.is_empty() {
-            d.add("wall", "slots", Size::Direct(groups(c.wall_slot_wall.len() as u32)))?;
+            d.add(
+                "wall",
+                "slots",
+                Size::Direct(groups(c.wall_slot_wall.len() as u32)),
+            )?;
+        }
+        if t.bonds > 0 {
+            d.add("bond", "bonds_step", Size::Direct(groups(t.bonds as u32)))?;
         }
         d.add("integrate", "step", Size::Direct(groups(n as u32)))?;
         if !settings.walls.is_empty() {
             if !settings.blocks.is_empty() {
-                d.add("wall_sum", "sum_blocks", Size::Direct(split_groups(settings.blocks.len() as u32)))?;
+                d.add(
+                    "wall_sum",
+                    "sum_blocks",
+                    Size::Direct(split_groups(settings.blocks.len() as u32)),
+                )?;
             }
-            d.add("wall_sum", "sum_walls", Size::Direct(split_groups(settings.walls.len() as u32)))?;
+            d.add(
+                "wall_sum",
+                "sum_walls",
+                Size::Direct(split_groups(settings.walls.len() as u32)),
+            )?;
         }
         d.add("step_end", "finish", Size::Direct(groups(scenes.len() as u32)))?;
         let dispatches = d.list;
 
-        Ok(DeviceState { buffers: b, spans, particles: n, fingerprints: Vec::new(), dispatches })
+        Ok(DeviceState {
+            buffers: b,
+            spans,
+            particles: n,
+            bonds: t.bonds,
+            builds_seen: 0,
+            fingerprints: Vec::new(),
+            dispatches,
+        })
     }
 
     /// Sends the small per-advance data (parameters, material tables, walls) and resets the
@@ -215,11 +272,15 @@ impl DeviceState {
         b.write(gpu, "pair_constants", &settings.pair_constants);
         b.write(gpu, "speed_limit", &settings.speed_limit);
         b.write(gpu, "walls", &settings.walls);
-        let status: Vec<SceneStatus> =
-            scenes
+        b.write(gpu, "bond_models", &settings.bond_models);
+        let status: Vec<SceneStatus> = scenes
             .iter()
             .zip(halted)
-            .map(|(s, &h)| SceneStatus { started: s.started as u32, halted: h as u32, ..Default::default() })
+            .map(|(s, &h)| SceneStatus {
+                started: s.started as u32,
+                halted: h as u32,
+                ..Default::default()
+            })
             .collect();
         b.write(gpu, "status", &status);
         let trouble: Vec<[u32; 2]> = scenes.iter().map(|_| [0, NONE]).collect();
@@ -238,6 +299,7 @@ impl DeviceState {
                 if first {
                     // Per-advance accumulators start from zero.
                     encoder.clear_buffer(self.buffers.buffer("peak_overlap"), 0, None);
+                    encoder.clear_buffer(self.buffers.buffer("bond_released"), 0, None);
                 }
                 {
                     let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -247,7 +309,9 @@ impl DeviceState {
                             pass.set_bind_group(0, &d.group, &[]);
                             match d.size {
                                 Size::Direct([x, y, z]) => pass.dispatch_workgroups(x, y, z),
-                                Size::Indirect(slot) => pass.dispatch_workgroups_indirect(args, slot as u64 * 12),
+                                Size::Indirect(slot) => {
+                                    pass.dispatch_workgroups_indirect(args, slot as u64 * 12)
+                                }
                             }
                         }
                     }
@@ -261,7 +325,7 @@ impl DeviceState {
     }
 
     /// Control block, per-scene status and trouble words.
-    pub fn read_progress(&self, gpu: &GpuDevice) -> Result<(Control, Vec<SceneStatus>, Vec<[u32; 2]>), SolverError> {
+    pub fn read_progress(&self, gpu: &GpuDevice) -> Result<Progress, SolverError> {
         let k = self.spans.len();
         let out = self.buffers.read(
             gpu,
@@ -271,7 +335,11 @@ impl DeviceState {
                 ("trouble", k * 8),
             ],
         )?;
-        Ok((cast::<Control>(&out[0])[0], cast(&out[1]), cast(&out[2])))
+        Ok(Progress {
+            control: cast::<Control>(&out[0])[0],
+            status: cast(&out[1]),
+            trouble: cast(&out[2]),
+        })
     }
 
     /// Everything the host scenes need, for `pairs` live pair slots.
@@ -279,6 +347,7 @@ impl DeviceState {
         let n = self.particles;
         let t = totals(&self.spans);
         let slots = t.wall_slot_base;
+        let nb = self.bonds;
         let v = 16;
         let names: Vec<(&str, usize)> = vec![
             ("pos_grid", n * v),
@@ -302,6 +371,18 @@ impl DeviceState {
             ("torque_on_j", pairs * v),
             ("rev_offsets", (n + 1) * 4),
             ("rev_slots", pairs * 4),
+            ("bond_axis", nb * v),
+            ("bond_shear", nb * v),
+            ("bond_torsion", nb * v),
+            ("bond_bending", nb * v),
+            ("bond_intact", nb * 4),
+            ("bond_events", nb * 4),
+            ("bond_evaluated", nb * 4),
+            ("bond_force_on_a", nb * v),
+            ("bond_torque_on_a", nb * v),
+            ("bond_torque_on_b", nb * v),
+            ("bond_break", nb * std::mem::size_of::<BondBreak>()),
+            ("bond_released", nb * 4),
         ];
         let mut out = self.buffers.read(gpu, &names)?.into_iter();
         let mut next = || out.next().expect("one result per request");
@@ -327,6 +408,18 @@ impl DeviceState {
             torque_on_j: cast(&next()),
             rev_offsets: cast(&next()),
             rev_slots: cast(&next()),
+            bond_axis: cast(&next()),
+            bond_shear: cast(&next()),
+            bond_torsion: cast(&next()),
+            bond_bending: cast(&next()),
+            bond_intact: cast(&next()),
+            bond_events: cast(&next()),
+            bond_evaluated: cast(&next()),
+            bond_force_on_a: cast(&next()),
+            bond_torque_on_a: cast(&next()),
+            bond_torque_on_b: cast(&next()),
+            bond_break: cast(&next()),
+            bond_released: cast(&next()),
         })
     }
 
@@ -339,8 +432,15 @@ impl DeviceState {
 /// Gated slots of one scan: (scan_blocks per scanned level, add_offsets per level that gets one).
 fn scan_slots(gated: &mut Gated, plan: &ScanPlan) -> (Vec<u32>, Vec<u32>) {
     let levels = &plan.levels[..plan.scanned()];
-    let blocks = levels.iter().map(|l| gated.slot(split_groups(l.count.div_ceil(SCAN_BLOCK as u64) as u32))).collect();
-    let adds = levels.iter().take(levels.len() - 1).map(|l| gated.slot(groups(l.count as u32))).collect();
+    let blocks = levels
+        .iter()
+        .map(|l| gated.slot(split_groups(l.count.div_ceil(SCAN_BLOCK as u64) as u32)))
+        .collect();
+    let adds = levels
+        .iter()
+        .take(levels.len() - 1)
+        .map(|l| gated.slot(groups(l.count as u32)))
+        .collect();
     (blocks, adds)
 }
 
@@ -353,7 +453,11 @@ struct Recorder<'a> {
 
 impl Recorder<'_> {
     fn push(&mut self, kernel: &Kernel, group: wgpu::BindGroup, size: Size) {
-        self.list.push(Dispatch { pipeline: kernel.pipeline.clone(), group, size });
+        self.list.push(Dispatch {
+            pipeline: kernel.pipeline.clone(),
+            group,
+            size,
+        });
     }
 
     fn add(&mut self, pass: &str, entry: &str, size: Size) -> Result<(), SolverError> {
@@ -364,7 +468,13 @@ impl Recorder<'_> {
     }
 
     /// The dispatches of one scan of `target` with scratch buffer `scratch`.
-    fn scan(&mut self, target: &str, scratch: &str, plan: &ScanPlan, slots: &(Vec<u32>, Vec<u32>)) -> Result<(), SolverError> {
+    fn scan(
+        &mut self,
+        target: &str,
+        scratch: &str,
+        plan: &ScanPlan,
+        slots: &(Vec<u32>, Vec<u32>),
+    ) -> Result<(), SolverError> {
         let b = self.buffers;
         let range = |level: usize| {
             let l = &plan.levels[level];

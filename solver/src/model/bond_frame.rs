@@ -118,7 +118,7 @@ pub fn bond_kinematics(
 }
 
 /// Below this value of 1 + n_old·n the axis is taken as reversed (the formula below divides by it).
-const ANTIPARALLEL: f64 = 1e-12;
+pub(crate) const ANTIPARALLEL: f64 = 1e-12;
 
 /// Rotates `v` by the smallest rotation that takes the unit vector `from` onto the unit vector `to`.
 ///
@@ -128,15 +128,23 @@ const ANTIPARALLEL: f64 = 1e-12;
 /// result is orthogonal for unit inputs, so stored springs keep their length (physics.md §3 rules
 /// out the unnormalised cross-product update, which shrinks or stretches them).
 pub fn rotate_onto(v: DVec3, from: DVec3, to: DVec3) -> DVec3 {
+    rotate_pair_onto(v, DVec3::ZERO, from, to).0
+}
+
+/// [`rotate_onto`] for two vectors at once: the rotation is set up once.
+pub fn rotate_pair_onto(a: DVec3, b: DVec3, from: DVec3, to: DVec3) -> (DVec3, DVec3) {
     let c = from.dot(to);
     let w = from.cross(to);
     if 1.0 + c > ANTIPARALLEL {
-        v * c + w.cross(v) + w * (w.dot(v) / (1.0 + c))
+        let inv = 1.0 / (1.0 + c);
+        let r = |v: DVec3| v * c + w.cross(v) + w * (w.dot(v) * inv);
+        (r(a), r(b))
     } else {
         // Reversed axis: the rotation is a half turn about any axis normal to `from`; pick one
         // deterministically so both backends agree.
         let k = perpendicular(from);
-        2.0 * k.dot(v) * k - v
+        let r = |v: DVec3| 2.0 * k.dot(v) * k - v;
+        (r(a), r(b))
     }
 }
 
@@ -186,10 +194,9 @@ pub fn update_springs(
     let v_t = kin.v_rel - kin.v_rel.dot(h) * h;
     let w_n = kin.w_rel.dot(h) * h;
     let w_t = kin.w_rel - w_n;
-    let d_xi = rotate_onto(-v_t * dt, h, n);
-    let d_m = rotate_onto(-c.k_tor * dt * w_n - c.k_bend * dt * w_t, h, n);
-    let xi = rotate_onto(old.shear, axis_old, n) + d_xi;
-    let m = rotate_onto(old.torsion + old.bending, axis_old, n) + d_m;
+    let (d_xi, d_m) = rotate_pair_onto(-v_t * dt, -c.k_tor * dt * w_n - c.k_bend * dt * w_t, h, n);
+    let (xi, m) = rotate_pair_onto(old.shear, old.torsion + old.bending, axis_old, n);
+    let (xi, m) = (xi + d_xi, m + d_m);
     let m_tor = m.dot(n) * n;
     BondSprings {
         // The rotations keep ξ_b normal to the axis up to round-off; remove that round-off.

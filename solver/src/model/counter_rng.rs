@@ -11,12 +11,12 @@
 //! from 16-bit halves here, exactly as WGSL (which has no 64-bit integers) has to form them.
 
 /// Round multipliers of Philox4x32.
-const M0: u32 = 0xD251_1F53;
-const M1: u32 = 0xCD9E_8D57;
+pub(crate) const M0: u32 = 0xD251_1F53;
+pub(crate) const M1: u32 = 0xCD9E_8D57;
 /// Key increments between rounds (golden ratio and √3 − 1 in 0.32 fixed point).
-const W0: u32 = 0x9E37_79B9;
-const W1: u32 = 0xBB67_AE85;
-const ROUNDS: u32 = 10;
+pub(crate) const W0: u32 = 0x9E37_79B9;
+pub(crate) const W1: u32 = 0xBB67_AE85;
+pub(crate) const ROUNDS: u32 = 10;
 
 /// High and low words of the 64-bit product a·b, from 16-bit halves so that no intermediate
 /// exceeds 32 bits.

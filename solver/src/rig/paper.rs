@@ -62,11 +62,11 @@ impl PaperParameters {
             friction_poraver_poraver: 0.9,
             friction_poraver_steel: 0.8,
             restitution: 0.5,
-            yield_fraction: 0.6,
+            yield_fraction: 0.95,
             weakening: 0.5,
-            compression_ratio: 1.0,
-            shear_yield_fraction: 1.0,
-            bond_diameter_ratio: 0.5,
+            compression_ratio: 10.0,
+            shear_yield_fraction: 100.0,
+            bond_diameter_ratio: 0.8,
         };
         match model {
             PaperModel::Lf228 => base,

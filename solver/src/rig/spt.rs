@@ -31,6 +31,8 @@ pub struct SptConfig {
     pub initial_gap: f64,
     /// Density scaling factor for quasi-static runs (1 = none; must be asked for explicitly).
     pub density_scale: f64,
+    /// The main break is the first drop of the force by this fraction of the peak before it.
+    pub break_drop: f64,
 }
 
 impl Default for SptConfig {
@@ -43,6 +45,7 @@ impl Default for SptConfig {
             dt_safety: 0.1,
             initial_gap: 0.002,
             density_scale: 1.0,
+            break_drop: 0.15,
         }
     }
 }
@@ -58,6 +61,9 @@ impl SptConfig {
         }
         non_negative("initial_gap", self.initial_gap)?;
         positive("density_scale", self.density_scale)?;
+        if !(self.break_drop > 0.0 && self.break_drop < 1.0) {
+            return Err(SolverError::invalid("break_drop", self.break_drop, "must lie in (0, 1)"));
+        }
         if let Some(f) = self.stop_fraction {
             if !(f > 0.0 && f < 1.0) {
                 return Err(SolverError::invalid("stop_fraction", f, "must lie in (0, 1)"));
@@ -228,10 +234,7 @@ impl SptRun {
     /// The derived results of rigs.md from the samples so far.
     pub fn result(&self) -> SptResult {
         let s = &self.samples;
-        let (k_peak, peak) = s
-            .iter()
-            .enumerate()
-            .fold((0, 0.0), |acc, (k, x)| if x.force > acc.1 { (k, x.force) } else { acc });
+        let (k_peak, peak) = breakage_peak(s, self.config.break_drop);
         let breakage_displacement = s.get(k_peak).map_or(0.0, |x| x.displacement);
         let energy = s[..(k_peak + 1).min(s.len())]
             .windows(2)
@@ -270,6 +273,22 @@ impl SptRun {
     }
 }
 
+/// The breakage peak (rigs.md: "the peak before the main drop"): the largest force reached before
+/// the force first falls by `drop` of it. Crushed fragments between the plates can carry load
+/// again later; those later peaks depend on how the fragments rearrange (and on the plate speed),
+/// the first structural failure does not. Without such a drop: the largest force.
+pub fn breakage_peak(s: &[SptSample], drop: f64) -> (usize, f64) {
+    let mut best = (0, 0.0);
+    for (k, x) in s.iter().enumerate() {
+        if x.force > best.1 {
+            best = (k, x.force);
+        } else if x.force < (1.0 - drop) * best.1 {
+            return best;
+        }
+    }
+    best
+}
+
 /// Advances a set of runs sample by sample until all have stopped. `advance` moves a batch of
 /// scenes by a number of steps and answers per scene (one GPU submission, or CPU threads); a run
 /// whose scene fails stops with that error while the others go on. `progress` hears the number
@@ -298,5 +317,36 @@ pub fn run_batch(
         let done = (0..runs.len()).filter(|&k| runs[k].finished() || status[k].is_err()).count();
         let reached = runs.iter().filter_map(|r| r.samples.last()).map(|s| s.displacement).fold(0.0, f64::max);
         progress(done, reached);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn samples(forces: &[f64]) -> Vec<SptSample> {
+        forces
+            .iter()
+            .enumerate()
+            .map(|(k, &f)| SptSample {
+                time: k as f64,
+                displacement: k as f64 * 1e-6,
+                force: f,
+                bottom_force: f,
+                intact_bonds: 0,
+                microcracks: 0,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn breakage_peak_is_the_peak_before_the_first_large_drop() {
+        // A micro-crack dip of 10 % is not the main break; the 50 % drop after 8 N is, even though
+        // the fragments later carry 9 N.
+        let s = samples(&[0.0, 2.0, 4.0, 3.6, 6.0, 8.0, 4.0, 9.0, 1.0]);
+        assert_eq!(breakage_peak(&s, 0.15), (5, 8.0));
+        // Without a large drop the largest force counts.
+        let s = samples(&[0.0, 1.0, 2.0, 1.9, 3.0]);
+        assert_eq!(breakage_peak(&s, 0.15), (4, 3.0));
     }
 }

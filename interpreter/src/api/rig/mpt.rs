@@ -1,0 +1,113 @@
+//! Multi-particle compression: `run_mpt(opts)` — a bed of agglomerates in a cylinder, settled under
+//! gravity and compressed by a punch.
+
+use super::{curve_of, prepare, Frames, SHARED_KEYS};
+use crate::backend;
+use crate::context::RunContext;
+use crate::errors::{guarded, OrScript, ScriptResult};
+use crate::options::OptionMap;
+use crate::progress::Progress;
+use dembpm_solver::rig::mpt::{MptConfig, MptRun, MptSample};
+use dembpm_solver::scene::Scene;
+use dembpm_solver::SolverError;
+use rhai::plugin::*;
+use rhai::{Map, INT};
+
+const OWN_KEYS: [&str; 11] = [
+    "wall_material",
+    "count",
+    "cylinder_diameter",
+    "speed",
+    "max_strain",
+    "sample_strain",
+    "dt_safety",
+    "placement_gap",
+    "settle_damping",
+    "settle_energy",
+    "settle_time",
+];
+
+fn config(o: &OptionMap, seed: u64) -> ScriptResult<MptConfig> {
+    let d = MptConfig::default();
+    let count = o.count_or("count", d.count as u64)?;
+    Ok(MptConfig {
+        count: usize::try_from(count).unwrap_or(usize::MAX),
+        cylinder_diameter: o.number_or("cylinder_diameter", d.cylinder_diameter)?,
+        speed: o.number_or("speed", d.speed)?,
+        max_strain: o.number_or("max_strain", d.max_strain)?,
+        sample_strain: o.number_or("sample_strain", d.sample_strain)?,
+        dt_safety: o.number_or("dt_safety", d.dt_safety)?,
+        placement_gap: o.non_negative_or("placement_gap", d.placement_gap)?,
+        settle_damping: o.non_negative_or("settle_damping", d.settle_damping)?,
+        settle_energy: o.non_negative_or("settle_energy", d.settle_energy)?,
+        settle_time: o.number_or("settle_time", d.settle_time)?,
+        seed,
+    })
+}
+
+/// A curve of the samples against the strain.
+fn samples_curve(run: &MptRun, y: impl Fn(&MptSample) -> f64, y_name: &str) -> Dynamic {
+    let x = run.samples.iter().map(|s| s.strain).collect();
+    curve_of(x, run.samples.iter().map(y).collect(), "strain", y_name)
+}
+
+fn result_map(run: &MptRun) -> Map {
+    let mut m = Map::new();
+    let mut put = |k: &str, v: Dynamic| {
+        m.insert(k.into(), v);
+    };
+    put("curve", samples_curve(run, |s| s.stress, "stress_Pa"));
+    put("punch_force", samples_curve(run, |s| s.punch_force, "force_N"));
+    put("bottom_force", samples_curve(run, |s| s.bottom_force, "force_N"));
+    put(
+        "broken_bonds",
+        samples_curve(run, |s| s.broken_bonds as f64, "broken_bonds"),
+    );
+    put("bed_height", run.bed_height.into());
+    put("particles", (run.scene.particles.len() as INT).into());
+    put("bonds", (run.scene.bonds.len() as INT).into());
+    put("steps", (run.scene.steps as INT).into());
+    put("dt", run.scene.options.dt.unwrap_or(f64::NAN).into());
+    m
+}
+
+#[export_module]
+pub mod functions {
+    use super::*;
+
+    #[rhai_fn(return_raw)]
+    pub fn run_mpt(ctx: NativeCallContext, opts: Map) -> ScriptResult<Map> {
+        let known: Vec<&str> = SHARED_KEYS.iter().chain(&OWN_KEYS).copied().collect();
+        let o = OptionMap::new(ctx.engine(), "mpt", &opts, &known)?;
+        let p = prepare(&ctx, "mpt", &o, "wall_material")?;
+        let config = config(&o, p.state.scene.options.seed)?;
+        let mut frames = Frames::read(&o, config.max_strain / 8.0)?;
+        let run_ctx = RunContext::of(&ctx);
+        let mut progress = Progress::new("mpt", 1000);
+        let kind = p.state.backend;
+        let work = |b: &mut dyn dembpm_solver::backend::Backend| -> Result<MptRun, SolverError> {
+            let mut settle = |scene: &mut Scene, steps: u64| {
+                let done = b.advance(scene, steps);
+                progress.set(0, || format!("settling, t = {:.2e} s", scene.time));
+                done
+            };
+            let (geometry, materials) = (&p.agglomerate.geometry, &p.materials);
+            let mut run = MptRun::new(p.state.scene, geometry, materials, p.wall, config, &mut settle)?;
+            let (punch, bed) = (run.punch.index(), run.bed_height);
+            let mut compress = |scene: &mut Scene, steps: u64| {
+                b.advance(scene, steps)?;
+                match frames.as_mut() {
+                    // The punch moves along −z; its travel over the bed height is the strain.
+                    Some(f) => f.write_if_due(&run_ctx, scene, -scene.walls[punch].displacement.z / bed),
+                    None => Ok(()),
+                }
+            };
+            let mut report =
+                |fraction: f64| progress.set((fraction * 1000.0) as u64, || "compressing".into());
+            run.run(&mut compress, &mut report)?;
+            Ok(run)
+        };
+        let run = guarded(|| backend::with(kind, work).or_script())?;
+        Ok(result_map(&run))
+    }
+}

@@ -1,0 +1,211 @@
+//! Single-particle compression: `run_spt(opts)` and `run_spt_batch([opts])`.
+//!
+//! A batch is one call into the solver's `run_batch`, which advances all its runs sample by sample
+//! through one backend call per interval: on the CPU the scenes of a batch advance in parallel.
+
+use super::{curve_of, prepare, Frames, SHARED_KEYS};
+use crate::backend::{self, BackendKind};
+use crate::context::RunContext;
+use crate::errors::{guarded, script_error, OrScript, ScriptResult};
+use crate::options::{shown, OptionMap};
+use crate::progress::Progress;
+use dembpm_solver::rig::spt::{run_batch, SptConfig, SptResult, SptRun, SptSample, StopReason};
+use dembpm_solver::scene::Scene;
+use dembpm_solver::SolverError;
+use rhai::plugin::*;
+use rhai::{Array, Map, INT};
+
+const OWN_KEYS: [&str; 9] = [
+    "plate_material",
+    "speed",
+    "max_displacement",
+    "stop_fraction",
+    "sample_spacing",
+    "dt_safety",
+    "initial_gap",
+    "density_scale",
+    "break_drop",
+];
+
+struct Setup {
+    run: SptRun,
+    backend: BackendKind,
+    frames: Option<Frames>,
+}
+
+fn config(o: &OptionMap) -> ScriptResult<SptConfig> {
+    let d = SptConfig::default();
+    Ok(SptConfig {
+        speed: o.number_or("speed", d.speed)?,
+        max_displacement: o.number_or("max_displacement", d.max_displacement)?,
+        stop_fraction: o.number_or_none("stop_fraction", d.stop_fraction)?,
+        sample_spacing: o.number_or("sample_spacing", d.sample_spacing)?,
+        dt_safety: o.number_or("dt_safety", d.dt_safety)?,
+        initial_gap: o.number_or("initial_gap", d.initial_gap)?,
+        density_scale: o.number_or("density_scale", d.density_scale)?,
+        break_drop: o.number_or("break_drop", d.break_drop)?,
+    })
+}
+
+fn setup(ctx: &NativeCallContext, opts: &Map) -> ScriptResult<Setup> {
+    let known: Vec<&str> = SHARED_KEYS.iter().chain(&OWN_KEYS).copied().collect();
+    let o = OptionMap::new(ctx.engine(), "spt", opts, &known)?;
+    let p = prepare(ctx, "spt", &o, "plate_material")?;
+    let config = config(&o)?;
+    let frames = Frames::read(&o, config.max_displacement / 8.0)?;
+    let run = SptRun::new(
+        p.state.scene,
+        &p.agglomerate.geometry,
+        &p.materials,
+        p.wall,
+        config,
+    )
+    .or_script()?;
+    Ok(Setup {
+        run,
+        backend: p.state.backend,
+        frames,
+    })
+}
+
+fn run_all(
+    ctx: &NativeCallContext,
+    mut setups: Vec<Setup>,
+) -> ScriptResult<Vec<Result<SptResult, SolverError>>> {
+    let kind = setups.first().map_or(RunContext::of(ctx).backend, |s| s.backend);
+    if setups.iter().any(|s| s.backend != kind) {
+        return Err(script_error(
+            "spt_batch: all runs of a batch must use the same backend",
+        ));
+    }
+    let run = RunContext::of(ctx);
+    // Frames need to know which scene is which; only a batch of one keeps its scene in place.
+    let mut frames = match setups.as_mut_slice() {
+        [one] => one.frames.take().map(|f| (f, one.run.top.index())),
+        _ => None,
+    };
+    let mut runs: Vec<SptRun> = setups.into_iter().map(|s| s.run).collect();
+    let count = runs.len();
+    let total_um = runs.iter().map(|r| r.config.max_displacement).fold(0.0, f64::max) * 1e6;
+    let mut progress = Progress::new("spt", total_um.ceil() as u64);
+    let status = guarded(|| {
+        backend::with(kind, |backend| {
+            let mut advance = |scenes: &mut [Scene], steps: u64| {
+                let mut results = backend::advance_each(backend, scenes, steps);
+                if let (Some((f, top)), [scene], [result]) =
+                    (frames.as_mut(), &*scenes, results.as_mut_slice())
+                {
+                    if result.is_ok() {
+                        // The upper plate moves along −z: its travel is the progress.
+                        *result = f.write_if_due(&run, scene, -scene.walls[*top].displacement.z);
+                    }
+                }
+                results
+            };
+            let mut report = |done: usize, reached: f64| {
+                progress.set((reached * 1e6) as u64, || format!("{done}/{count} runs done"));
+            };
+            Ok(run_batch(&mut runs, &mut advance, &mut report))
+        })
+        .or_script()
+    })?;
+    Ok(runs
+        .iter()
+        .zip(status)
+        .map(|(r, s)| s.map(|()| r.result()))
+        .collect())
+}
+
+/// A curve of the samples against the displacement since first contact.
+fn samples_curve(r: &SptResult, y: impl Fn(&SptSample) -> f64, y_name: &str) -> Dynamic {
+    let x = r.samples.iter().map(|s| s.displacement).collect();
+    curve_of(x, r.samples.iter().map(y).collect(), "displacement_m", y_name)
+}
+
+fn result_map(r: &SptResult) -> Map {
+    let mut m = Map::new();
+    let mut put = |k: &str, v: Dynamic| {
+        m.insert(k.into(), v);
+    };
+    put("curve", samples_curve(r, |s| s.force, "force_N"));
+    put("bottom_curve", samples_curve(r, |s| s.bottom_force, "force_N"));
+    put(
+        "intact_bonds",
+        samples_curve(r, |s| s.intact_bonds as f64, "intact_bonds"),
+    );
+    put("breakage_force", r.breakage_force.into());
+    put("breakage_displacement", r.breakage_displacement.into());
+    put(
+        "first_break_displacement",
+        r.first_break_displacement.map_or(Dynamic::UNIT, Dynamic::from),
+    );
+    put("energy", r.energy_to_breakage.into());
+    put("inertia_number", r.inertia_number.into());
+    put("bonds_broken", (r.bonds_broken as INT).into());
+    put("microcracks", (r.microcracks as INT).into());
+    put("microcrack_energy", r.microcrack_energy.into());
+    put("steps", (r.steps as INT).into());
+    put("dt", r.dt.into());
+    let stopped = match r.stopped_by {
+        StopReason::MaxDisplacement => "max_displacement",
+        StopReason::ForceDrop => "force_drop",
+    };
+    put("stopped_by", stopped.into());
+    put(
+        "warnings",
+        r.warnings
+            .iter()
+            .map(|w| Dynamic::from(w.clone()))
+            .collect::<Array>()
+            .into(),
+    );
+    m
+}
+
+fn error_map(e: &SolverError) -> Map {
+    let mut m = Map::new();
+    m.insert("error".into(), e.to_string().into());
+    m
+}
+
+#[export_module]
+pub mod functions {
+    use super::*;
+
+    #[rhai_fn(return_raw)]
+    pub fn run_spt(ctx: NativeCallContext, opts: Map) -> ScriptResult<Map> {
+        let setups = vec![setup(&ctx, &opts)?];
+        let result = run_all(&ctx, setups)?.pop().expect("one run in, one result out");
+        result.map(|r| result_map(&r)).or_script()
+    }
+
+    #[rhai_fn(return_raw)]
+    pub fn run_spt_batch(ctx: NativeCallContext, list: Array) -> ScriptResult<Array> {
+        let setups = list
+            .iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let opts = v.clone().try_cast::<Map>().ok_or_else(|| {
+                    script_error(format!(
+                        "spt_batch: run {k} must be an option map, got {}",
+                        shown(ctx.engine(), v)
+                    ))
+                })?;
+                setup(&ctx, &opts).map_err(|e| script_error(format!("spt_batch: run {k}: {}", bare(&e))))
+            })
+            .collect::<ScriptResult<Vec<_>>>()?;
+        let results = run_all(&ctx, setups)?;
+        Ok(results
+            .iter()
+            .map(|r| Dynamic::from(r.as_ref().map_or_else(error_map, result_map)))
+            .collect())
+    }
+}
+
+/// A binding error's text without Rhai's decoration, to prefix it with the batch index.
+fn bare(e: &rhai::EvalAltResult) -> String {
+    match e {
+        rhai::EvalAltResult::ErrorRuntime(d, _) => d.to_string(),
+        other => other.to_string(),
+    }
+}

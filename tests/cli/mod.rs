@@ -1,0 +1,121 @@
+//! Running the built `dembpm` binary from the end-to-end tests of the script front end.
+//!
+//! The binary is the one of the same build profile, next to the test executable's folder
+//! (`target/release/dembpm` for `cargo test --release`). `cargo test` does not build it; CI builds
+//! it with `cargo build --release --workspace --all-targets` before testing.
+
+// Each test file uses a different part of these helpers.
+#![allow(dead_code)]
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::OnceLock;
+use std::time::SystemTime;
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The newest modification time of the files the binary was built from, as listed in the
+/// dep-info file cargo writes beside it (`dembpm.d`: `target: source source ...`).
+fn newest_source(bin: &Path) -> SystemTime {
+    let depinfo = std::fs::read_to_string(bin.with_extension("d")).unwrap_or_default();
+    let sources = depinfo.split_once(": ").map_or("", |(_, s)| s);
+    // Paths are separated by blanks; a blank inside a path is escaped with a backslash.
+    let sources = sources.replace("\\ ", "\u{0}");
+    sources
+        .split_whitespace()
+        .map(|p| p.replace('\u{0}', " "))
+        .filter_map(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok())
+        .max()
+        .unwrap_or(SystemTime::UNIX_EPOCH)
+}
+
+/// `cargo test` does not build the binary of another package, so the tests check that it exists
+/// and is not older than its sources instead of silently testing a stale build.
+pub fn binary() -> PathBuf {
+    static CHECKED: OnceLock<PathBuf> = OnceLock::new();
+    CHECKED
+        .get_or_init(|| {
+            // target/<profile>/deps/<test> → target/<profile>/dembpm
+            let exe = std::env::current_exe().expect("the test knows where it runs");
+            let profile_dir = exe
+                .parent()
+                .and_then(Path::parent)
+                .expect("tests run from target/<profile>/deps");
+            let bin = profile_dir.join(format!("dembpm{}", std::env::consts::EXE_SUFFIX));
+            let built = std::fs::metadata(&bin).and_then(|m| m.modified());
+            let build = "build it first: cargo build --release -p dembpm (CI: --workspace --all-targets)";
+            match built {
+                Err(_) => panic!("{} is missing: {build}", bin.display()),
+                Ok(t) if t < newest_source(&bin) => {
+                    panic!("{} is older than its sources: {build}", bin.display())
+                }
+                Ok(_) => bin,
+            }
+        })
+        .clone()
+}
+
+/// A fresh, empty folder for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dembpm-tests-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp folder is writable");
+    dir
+}
+
+pub struct Output {
+    pub code: i32,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+impl Output {
+    pub fn all(&self) -> String {
+        format!("{}{}", self.stdout, self.stderr)
+    }
+}
+
+/// Runs `dembpm ARGS` in `cwd` with `input` on stdin. The library is found from the binary's
+/// location as in normal use (DEMBPM_STDLIB is cleared), and HOME points into `cwd` so the REPL's
+/// history stays there.
+pub fn dembpm(args: &[&str], cwd: &Path, input: &str) -> Output {
+    let mut child = Command::new(binary())
+        .args(args)
+        .current_dir(cwd)
+        .env_remove("DEMBPM_STDLIB")
+        .env("HOME", cwd)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    child
+        .stdin
+        .take()
+        .expect("stdin is piped")
+        .write_all(input.as_bytes())
+        .expect("input is written");
+    let out = child.wait_with_output().expect("the binary finishes");
+    Output {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// Writes `source` as `dir/name` and runs it with `dembpm script` and `extra` arguments, output
+/// into `dir/out`.
+pub fn script(dir: &Path, name: &str, source: &str, extra: &[&str]) -> Output {
+    std::fs::write(dir.join(name), source).expect("script is written");
+    let mut args = vec!["script", name, "--out", "out"];
+    args.extend_from_slice(extra);
+    dembpm(&args, dir, "")
+}
+
+pub fn manifest(out_dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(out_dir.join("manifest.json")).expect("the run wrote a manifest");
+    serde_json::from_str(&text).expect("the manifest is JSON")
+}

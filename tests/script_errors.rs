@@ -1,0 +1,187 @@
+//! A catalogue of bad inputs: each must stop with a clear message naming what was wrong (the key,
+//! the value) and where (`line N`), and a non-zero exit code — never a panic, never a silently
+//! wrong run.
+
+mod cli;
+
+use cli::{dembpm, scratch, script};
+
+/// Materials most cases start from (lines 1–2 of every script).
+const PRELUDE: &str = "let glass = material(\"glass\", #{ density: 2500.0, youngs: 50.0 * GPa, poisson: 0.2 });\n\
+                       let steel = material(\"steel\", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });\n";
+
+/// Runs PRELUDE + `body` and checks exit code 1, the message parts and `line N`.
+fn fails(name: &str, body: &str, extra: &[&str], expected: &[&str], line: usize) {
+    let dir = scratch(&format!("err-{name}"));
+    let run = script(&dir, "bad.rhai", &format!("{PRELUDE}{body}"), extra);
+    let message = run.stderr.clone();
+    assert_eq!(run.code, 1, "exit code for {name}:\n{}", run.all());
+    for part in expected {
+        assert!(message.contains(part), "{name}: `{part}` missing in:\n{message}");
+    }
+    assert!(
+        message.contains(&format!("line {line}")),
+        "{name}: `line {line}` missing in:\n{message}"
+    );
+    assert!(
+        !message.contains("panicked"),
+        "{name}: a panic reached the user:\n{message}"
+    );
+}
+
+macro_rules! catalogue {
+    ($($name:ident: $body:expr, $extra:expr => [$($part:expr),+] at $line:expr;)+) => {
+        $(#[test] fn $name() { fails(stringify!($name), $body, &$extra, &[$($part),+], $line); })+
+    };
+}
+
+catalogue! {
+    wrong_type_in_material:
+        "material(\"wax\", #{ density: \"heavy\", youngs: 1.0e9, poisson: 0.3 });", []
+        => ["`density` must be a number", "string \"heavy\""] at 3;
+    missing_key_in_material:
+        "material(\"wax\", #{ density: 980.0, poisson: 0.3 });", []
+        => ["missing key `youngs`"] at 3;
+    unknown_option_key:
+        "material(\"wax\", #{ densty: 980.0, youngs: 1.0e9, poisson: 0.3 });", []
+        => ["unknown key `densty`", "density, youngs, poisson"] at 3;
+    nan_value:
+        "let x = 0.0 / 0.0;\nmaterial(\"wax\", #{ density: x, youngs: 1.0e9, poisson: 0.3 });", []
+        => ["`density` = NaN"] at 4;
+    poisson_ratio_out_of_range:
+        "material(\"rubber\", #{ density: 1100.0, youngs: 1.0e7, poisson: 0.7 });", []
+        => ["`poisson`", "0.7"] at 3;
+    negative_radius:
+        "let s = scene();\ns.add_sphere(#{ position: vec3(0, 0, 0), radius: -1.0 * mm, material: glass });", []
+        => ["`radius`", "-0.001"] at 4;
+    negative_density:
+        "material(\"wax\", #{ density: -980.0, youngs: 1.0e9, poisson: 0.3 });", []
+        => ["`density`", "-980"] at 3;
+    unknown_bond_model:
+        "bond_model(\"brittle\", #{ youngs: 1.0e9, poisson: 0.3 });", []
+        => ["unknown model `brittle`", "microcracking"] at 3;
+    key_of_another_bond_model:
+        "bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6,\n  shear_strength: 1.0e6, weakening: 0.5 });", []
+        => ["unknown key `weakening`"] at 3;
+    weakening_out_of_range:
+        "bond_model(\"microcracking\", #{ youngs: 1.0e9, poisson: 0.3, yield_stress: 1.0e6,\n  weakening: 1.5, breakage_strain: 0.003 });", []
+        => ["`weakening`", "1.5"] at 3;
+    missing_interaction:
+        "let s = scene();\ns.add_sphere(#{ position: vec3(0, 0, 0), radius: 1.0 * mm, material: glass });\ns.dt = 1.0e-7;\ns.step(10);", []
+        => ["no interaction defined between materials `glass` and `glass`"] at 6;
+    restitution_out_of_range:
+        "let s = scene();\ns.interaction(glass, glass, #{ restitution: 1.5, sliding_friction: 0.3 });", []
+        => ["`restitution`", "1.5"] at 4;
+    unset_time_step:
+        "let s = scene();\nprint(s.dt);", []
+        => ["`dt`", "set a time step"] at 4;
+    negative_time_step:
+        "let s = scene();\ns.dt = -1.0e-6;", []
+        => ["`dt`", "-0.000001"] at 4;
+    negative_step_count:
+        "let s = scene();\ns.step(-5);", []
+        => ["step count", "-5"] at 4;
+    missing_curve_file:
+        "let c = read_curve(\"no_such_curve.csv\");", []
+        => ["no_such_curve.csv"] at 3;
+    missing_agglomerate_file:
+        "let a = load_agglomerate(\"missing.agg\");", []
+        => ["missing.agg"] at 3;
+    syntax_error:
+        "let s = scene(;\n", []
+        => ["Syntax error"] at 3;
+    unknown_backend:
+        "let s = scene(#{ backend: \"quantum\" });", []
+        => ["`backend`", "quantum"] at 3;
+    bond_to_itself:
+        "let bm = bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6, shear_strength: 1.0e6 });\n\
+         let s = scene();\nlet i = s.add_sphere(#{ position: vec3(0, 0, 0), radius: 1.0 * mm, material: glass });\n\
+         s.add_bond(#{ a: i, b: i, diameter: 0.1 * mm, model: bm });", []
+        => ["`b`", "two different particles"] at 6;
+    particle_index_out_of_range:
+        "let s = scene();\nlet p = s.particle(5);", []
+        => ["no particle 5"] at 4;
+    vec3_of_a_string:
+        "let v = vec3(1.0, \"two\", 3.0);", []
+        => ["vec3: `y` must be a number"] at 3;
+    curve_lengths_differ:
+        "let c = curve([0.0, 1.0, 2.0], [0.0, 1.0]);", []
+        => ["3 values", "2"] at 3;
+    wrong_type_in_array:
+        "let c = curve([0.0, \"one\"], [0.0, 1.0]);", []
+        => ["element 1", "string \"one\""] at 3;
+    missing_bond_for_an_agglomerate:
+        "agglomerate_lf(#{ diameter: 0.8 * mm, material: glass });", []
+        => ["missing key `bond`"] at 3;
+    primaries_larger_than_the_agglomerate:
+        "let bm = bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6, shear_strength: 1.0e6 });\n\
+         agglomerate_lf(#{ diameter: 0.8 * mm, primary_diameter: 1.0 * mm, material: glass, bond: bm });", []
+        => ["`primary_diameter`"] at 4;
+    unknown_key_in_a_library_rig:
+        "import \"rigs\" as rigs;\nrigs::spt(#{ sped: 1.0 });", []
+        => ["unknown key `sped`", "rigs.rhai"] at 4;
+    negative_plate_speed:
+        "let bm = bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6, shear_strength: 1.0e6 });\n\
+         let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: glass, bond: bm });\n\
+         run_spt(#{ agglomerate: agg, plate_material: steel, speed: -0.1 });", []
+        => ["`speed`", "-0.1"] at 5;
+    stop_fraction_out_of_range:
+        "let bm = bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6, shear_strength: 1.0e6 });\n\
+         let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: glass, bond: bm });\n\
+         run_spt(#{ agglomerate: agg, plate_material: steel, stop_fraction: 2.0 });", []
+        => ["`stop_fraction`", "2"] at 5;
+    same_name_for_two_materials:
+        "let other = material(\"glass\", #{ density: 2400.0, youngs: 60.0 * GPa, poisson: 0.2 });\n\
+         let s = scene();\ns.interaction(glass, glass, #{ restitution: 0.5, sliding_friction: 0.3 });\n\
+         s.interaction(other, glass, #{ restitution: 0.5, sliding_friction: 0.3 });", []
+        => ["material `glass` is already in this scene"] at 6;
+    servo_on_a_cylinder:
+        "let s = scene();\nlet c = s.add_cylinder(#{ base: vec3(0, 0, 0), axis: vec3(0, 0, 1), radius: 0.01,\n  height: 0.02, material: steel });\n\
+         c.servo(#{ force: 1.0, gain: 1.0, max_speed: 0.1 });", []
+        => ["only a plate"] at 6;
+    zero_plate_normal:
+        "let s = scene();\ns.add_plate(#{ point: vec3(0, 0, 0), normal: vec3(0, 0, 0), material: steel });", []
+        => ["`normal`", "non-zero"] at 4;
+    plot_to_an_unknown_format:
+        "plot(#{ file: \"fd.gif\", curves: [curve([0.0, 1.0], [0.0, 1.0])] });", []
+        => ["fd.gif", ".png or .svg"] at 3;
+    set_value_of_the_wrong_type:
+        "let count = arg(\"count\", 50);", ["--set", "count=abc"]
+        => ["--set count", "string \"abc\""] at 3;
+    typo_in_a_variable:
+        "let s = scene();\nlet t = s.steps + stel.density;", []
+        => ["stel"] at 4;
+    simulation_blow_up:
+        // Two spheres placed half inside each other with a time step far above the critical one.
+        "let s = scene();\ns.interaction(glass, glass, #{ restitution: 0.5, sliding_friction: 0.3 });\n\
+         s.add_sphere(#{ position: vec3(0, 0, 0), radius: 1.0 * mm, material: glass });\n\
+         s.add_sphere(#{ position: vec3(1.0 * mm, 0, 0), radius: 1.0 * mm, material: glass });\n\
+         s.dt = 100.0 * s.critical_dt();\ns.step(1000);", []
+        => ["simulation stopped", "likely cause"] at 8;
+}
+
+/// Command-line mistakes exit with 2 and say what is wrong.
+#[test]
+fn bad_command_lines_exit_with_2() {
+    let dir = scratch("err-cli");
+    std::fs::write(dir.join("ok.rhai"), "print(1);").unwrap();
+    let cases: [(&[&str], &str); 5] = [
+        (&["script", "ok.rhai", "--set", "count"], "KEY=VALUE"),
+        (
+            &["script", "ok.rhai", "--set", "2x=1"],
+            "`2x` is not a valid argument name",
+        ),
+        (&["script", "ok.rhai", "--set", "x=nan"], "not a finite number"),
+        (&["script", "ok.rhai", "--backend", "quantum"], "quantum"),
+        (&["script", "missing.rhai"], "missing.rhai"),
+    ];
+    for (args, part) in cases {
+        let run = dembpm(args, &dir, "");
+        assert_eq!(run.code, 2, "{args:?}:\n{}", run.all());
+        assert!(
+            run.stderr.contains(part),
+            "{args:?}: `{part}` missing in:\n{}",
+            run.stderr
+        );
+    }
+}

@@ -1,0 +1,427 @@
+//! The scripts of scripts/ run at test size and write their outputs; the command line, the
+//! output folder, the manifest and the library resolution behave as documented.
+
+mod cli;
+
+use cli::{dembpm, manifest, repo, scratch, script};
+use std::path::Path;
+
+/// Test-size settings of every script in scripts/: a new script must be added here.
+fn small_settings(name: &str) -> Option<&'static [&'static str]> {
+    match name {
+        "spt.rhai" => Some(&[
+            "diameter=0.8",
+            "max_displacement=0.05",
+            "speed=1.0",
+            "frame_every=0.02",
+        ]),
+        "spt_hf.rhai" => Some(&[
+            "diameter=0.9",
+            "max_displacement=0.02",
+            "speed=1.0",
+            "frame_every=0.01",
+        ]),
+        "mpt.rhai" => Some(&[
+            "count=3",
+            "diameter=0.8",
+            "cylinder_diameter=3.0",
+            "max_strain=0.02",
+            "settle_time=0.001",
+            "frame_every=0.01",
+        ]),
+        _ => None,
+    }
+}
+
+/// A stand-in for a measured curve, built like ../shared/data/spt_mean_2.0-2.5mm.csv: a loading
+/// branch F = 13 N·(0.4 s^1.5 + 0.6 s), s = x / 0.3 mm, then a drop to 0.8 N.
+fn measured_curve(dir: &Path) -> std::path::PathBuf {
+    let mut text = String::from("displacement_m,force_N\n");
+    for k in 0..=70 {
+        let x = k as f64 * 5.0e-6;
+        let s = x / 0.3e-3;
+        let f = if s <= 1.0 {
+            13.0 * (0.4 * s.powf(1.5) + 0.6 * s)
+        } else {
+            0.8
+        };
+        text.push_str(&format!("{x:e},{f}\n"));
+    }
+    let path = dir.join("measured.csv");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn run_small(name: &str, dir: &Path) -> cli::Output {
+    let settings =
+        small_settings(name).unwrap_or_else(|| panic!("add test-size settings for scripts/{name}"));
+    let data = format!("data={}", measured_curve(dir).display());
+    let path = repo().join("scripts").join(name);
+    let path = path.to_string_lossy();
+    let mut args = vec!["script", path.as_ref(), "--out", "out", "--set", data.as_str()];
+    for s in settings {
+        args.extend(["--set", s]);
+    }
+    dembpm(&args, dir, "")
+}
+
+/// What an SPT script must leave behind: the curve with units in its header, both plots, VTK
+/// frames indexed by a series, and a manifest naming all of them.
+fn check_spt_outputs(out: &Path) {
+    let csv = std::fs::read_to_string(out.join("spt_curve.csv")).expect("spt_curve.csv");
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("displacement_m,force_N"));
+    assert!(lines.count() >= 3, "the curve has samples:\n{csv}");
+    let bonds = std::fs::read_to_string(out.join("spt_bonds.csv")).expect("spt_bonds.csv");
+    assert!(bonds.starts_with("displacement_m,intact_bonds\n"));
+    for plot in ["spt_curve.png", "spt_curve.svg"] {
+        assert!(
+            std::fs::metadata(out.join(plot)).expect(plot).len() > 1000,
+            "{plot} has content"
+        );
+    }
+    let pvd = std::fs::read_to_string(out.join("frame.pvd")).expect("frame.pvd");
+    assert!(
+        pvd.matches("<DataSet").count() >= 6,
+        "at least two frames of three parts:\n{pvd}"
+    );
+    assert!(out.join("frame_particles_000000.vtu").is_file());
+    let m = manifest(out);
+    // `auto`: the CPU here, a hardware GPU where there is one.
+    assert!(m["backend"] == "cpu" || m["backend"] == "gpu", "{}", m["backend"]);
+    let outputs: Vec<&str> = m["outputs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|v| v.as_str())
+        .collect();
+    for name in [
+        "spt_curve.csv",
+        "spt_bonds.csv",
+        "spt_curve.png",
+        "spt_curve.svg",
+        "frame.pvd",
+    ] {
+        assert!(outputs.iter().any(|o| o.ends_with(name)), "{name} in {outputs:?}");
+    }
+    assert!(m["extra"]["breakage_force"].as_f64().unwrap() > 0.0);
+    assert!(m["extra"]["l2_distance"].as_f64().unwrap() > 0.0);
+    assert!(m["seed"].is_u64());
+    assert!(m["wall_s"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn spt_script_runs_small_and_writes_its_outputs() {
+    let dir = scratch("spt");
+    let run = run_small("spt.rhai", &dir);
+    assert_eq!(run.code, 0, "{}", run.all());
+    assert!(run.stdout.contains("LF agglomerate"), "{}", run.stdout);
+    check_spt_outputs(&dir.join("out"));
+    assert_eq!(manifest(&dir.join("out"))["parameters"]["diameter"], 0.8);
+}
+
+#[test]
+fn spt_hf_script_runs_small_and_writes_its_outputs() {
+    let dir = scratch("spt_hf");
+    let run = run_small("spt_hf.rhai", &dir);
+    assert_eq!(run.code, 0, "{}", run.all());
+    assert!(run.stdout.contains("HF agglomerate"), "{}", run.stdout);
+    check_spt_outputs(&dir.join("out"));
+}
+
+#[test]
+fn mpt_script_runs_small_and_writes_its_outputs() {
+    let dir = scratch("mpt");
+    let run = run_small("mpt.rhai", &dir);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let out = dir.join("out");
+    let csv = std::fs::read_to_string(out.join("mpt_curve.csv")).expect("mpt_curve.csv");
+    assert!(
+        csv.starts_with("strain,stress_Pa\n") && csv.lines().count() > 5,
+        "{csv}"
+    );
+    for (file, header) in [
+        ("mpt_forces.csv", "strain,force_N"),
+        ("mpt_bottom.csv", "strain,force_N"),
+        ("mpt_bonds.csv", "strain,broken_bonds"),
+    ] {
+        let text = std::fs::read_to_string(out.join(file)).expect(file);
+        assert!(text.starts_with(header), "{file}: {text}");
+    }
+    for plot in ["mpt_curve.png", "mpt_curve.svg"] {
+        assert!(std::fs::metadata(out.join(plot)).expect(plot).len() > 1000);
+    }
+    assert!(
+        std::fs::read_to_string(out.join("frame.pvd"))
+            .unwrap()
+            .matches("<DataSet")
+            .count()
+            >= 6
+    );
+    let m = manifest(&out);
+    assert!(m["extra"]["bed_height"].as_f64().unwrap() > 0.0);
+    assert_eq!(m["extra"]["particles"], 60, "three agglomerates of 20 primaries");
+}
+
+#[test]
+fn every_script_has_test_size_settings() {
+    for entry in std::fs::read_dir(repo().join("scripts")).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        if name.ends_with(".rhai") {
+            assert!(
+                small_settings(&name).is_some(),
+                "add test-size settings for scripts/{name}"
+            );
+        }
+    }
+}
+
+#[test]
+fn set_values_arrive_typed_in_args_and_arg() {
+    let dir = scratch("args");
+    let source = r#"
+        print(`${type_of(args.n)} ${type_of(args.x)} ${type_of(args.flag)} ${type_of(args.name)}`);
+        print(args.missing ?? "fallback");
+        print(arg("n", 1) + arg("x", 1.0) + arg("other", 100));
+    "#;
+    let run = script(
+        &dir,
+        "args.rhai",
+        source,
+        &[
+            "--set",
+            "n=3",
+            "--set",
+            "x=0.5",
+            "--set",
+            "flag=true",
+            "--set",
+            "name=abc",
+        ],
+    );
+    assert_eq!(run.code, 0, "{}", run.all());
+    assert!(run.stdout.contains("i64 f64 bool string"), "{}", run.stdout);
+    assert!(run.stdout.contains("fallback"));
+    assert!(run.stdout.contains("103.5"), "{}", run.stdout);
+    assert_eq!(manifest(&dir.join("out"))["parameters"]["n"], 3);
+}
+
+#[test]
+fn default_output_folder_is_out_slash_script_name() {
+    let dir = scratch("default_out");
+    std::fs::write(
+        dir.join("hello.rhai"),
+        "curve([0.0, 1.0], [0.0, 1.0]).save_csv(out(\"c.csv\"));",
+    )
+    .unwrap();
+    let run = dembpm(&["script", "hello.rhai"], &dir, "");
+    assert_eq!(run.code, 0, "{}", run.all());
+    assert!(dir.join("out/hello/c.csv").is_file());
+    let m = manifest(&dir.join("out/hello"));
+    assert_eq!(m["script"], "hello.rhai");
+    assert_eq!(m["version"], env!("CARGO_PKG_VERSION"));
+}
+
+#[test]
+fn a_failed_run_still_writes_its_manifest_with_the_error() {
+    let dir = scratch("failed");
+    let run = script(&dir, "fail.rhai", "let a = 1;\nscene(#{ seed: -1 });\n", &[]);
+    assert_eq!(run.code, 1);
+    let m = manifest(&dir.join("out"));
+    let error = m["extra"]["error"].as_str().unwrap();
+    assert!(error.contains("`seed`") && error.contains("line 2"), "{error}");
+}
+
+#[test]
+fn repeated_save_vtk_extends_one_series() {
+    let dir = scratch("vtk");
+    let source = r#"
+        let glass = material("glass", #{ density: 2500.0, youngs: 50.0 * GPa, poisson: 0.2 });
+        let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
+        let s = scene();
+        s.interaction(glass, glass, #{ restitution: 0.9, sliding_friction: 0.3 });
+        s.interaction(glass, steel, #{ restitution: 0.9, sliding_friction: 0.3 });
+        s.add_plate(#{ point: vec3(0, 0, 0), normal: vec3(0, 0, 1), material: steel });
+        s.add_sphere(#{ position: vec3(0.0, 0.0, 1.0 * mm), radius: 0.5 * mm, material: glass });
+        s.dt = 0.1 * s.critical_dt();
+        for k in 0..3 { s.step(5); s.save_vtk(out("f")); }
+    "#;
+    let run = script(&dir, "vtk.rhai", source, &[]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let pvd = std::fs::read_to_string(dir.join("out/f.pvd")).unwrap();
+    assert_eq!(pvd.matches("part=\"0\"").count(), 3, "{pvd}");
+    assert_eq!(
+        pvd.matches("part=\"2\"").count(),
+        3,
+        "walls in every frame:\n{pvd}"
+    );
+    assert!(dir.join("out/f_particles_000002.vtu").is_file());
+}
+
+/// A batch advances its runs together but must give each the result it would have alone.
+#[test]
+fn a_batch_gives_the_results_of_single_runs() {
+    let dir = scratch("batch");
+    let source = r#"
+        import "rigs" as rigs;
+        let m = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
+        let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
+        // Same speed and time step, so that both sample at the same steps alone and in the batch.
+        let runs = [0.2, 0.4].map(|y| #{
+            agglomerate: agglomerate_lf(#{ diameter: 0.8 * mm, material: m,
+                bond: bond_model("microcracking", #{ youngs: 502.0 * MPa, poisson: 0.2, yield_stress: y * MPa,
+                                                     weakening: 0.5, breakage_strain: 0.0033 }) }),
+            plate_material: steel, speed: 1.0, max_displacement: 0.03 * mm });
+        let batch = rigs::spt_batch(runs);
+        for k in 0..2 {
+            let single = rigs::spt(runs[k]);
+            if single.curve.y != batch[k].curve.y || single.microcracks != batch[k].microcracks {
+                throw `run ${k} differs`;
+            }
+            if single.microcracks == 0 { throw "the test should exercise micro-cracks"; }
+        }
+        print("same");
+    "#;
+    // The CPU backend is deterministic by design; other backends need only agree within tolerance.
+    let run = script(&dir, "batch.rhai", source, &["--backend", "cpu"]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    assert!(run.stdout.contains("same"));
+}
+
+#[test]
+fn a_failed_batch_member_yields_a_map_with_error() {
+    let dir = scratch("batch_error");
+    let source = r#"
+        let m = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
+        let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
+        let bm = bond_model("elastic", #{ youngs: 502.0 * MPa, poisson: 0.2, tensile_strength: 1.0 * MPa,
+                                          shear_strength: 1.0 * MPa });
+        let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: m, bond: bm });
+        let good = #{ agglomerate: agg, plate_material: steel, speed: 1.0, max_displacement: 0.01 * mm,
+                      contact: #{ restitution: 0.5, sliding_friction: 0.5 } };
+        // No contact between the rig's materials: the solver refuses to run this one.
+        let bad = #{ agglomerate: agg, plate_material: steel, speed: 1.0, max_displacement: 0.01 * mm };
+        let r = run_spt_batch([good, bad]);
+        print(`${"error" in r[0]} ${r[1].error}`);
+    "#;
+    let run = script(&dir, "batch_error.rhai", source, &[]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    assert!(
+        run.stdout.contains("false no interaction defined"),
+        "{}",
+        run.stdout
+    );
+}
+
+#[test]
+fn dembpm_stdlib_overrides_the_library_folder() {
+    let dir = scratch("stdlib_env");
+    let lib = dir.join("lib");
+    std::fs::create_dir_all(&lib).unwrap();
+    std::fs::write(
+        lib.join("rigs.rhai"),
+        "fn hello() { \"from the custom library\" }",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("s.rhai"),
+        "import \"rigs\" as rigs;\nprint(rigs::hello());",
+    )
+    .unwrap();
+    let out = std::process::Command::new(cli::binary())
+        .args(["script", "s.rhai"])
+        .current_dir(&dir)
+        .env("DEMBPM_STDLIB", &lib)
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("from the custom library"));
+}
+
+#[test]
+fn a_script_imports_modules_beside_itself() {
+    let dir = scratch("local_module");
+    std::fs::write(dir.join("helpers.rhai"), "fn twice(x) { 2 * x }").unwrap();
+    let run = script(
+        &dir,
+        "main.rhai",
+        "import \"helpers\" as h;\nprint(h::twice(21));",
+        &[],
+    );
+    assert_eq!(run.code, 0, "{}", run.all());
+    assert!(run.stdout.contains("42"));
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    let dir = scratch("help");
+    for args in [
+        vec!["--help"],
+        vec!["script", "--help"],
+        vec!["repl", "--help"],
+        vec!["--version"],
+    ] {
+        let run = dembpm(&args, &dir, "");
+        assert_eq!(run.code, 0, "{args:?}: {}", run.all());
+        assert!(!run.stdout.is_empty());
+    }
+    assert!(dembpm(&["script", "--help"], &dir, "").stdout.contains("--set"));
+}
+
+fn forces(out: &Path) -> Vec<f64> {
+    let csv = std::fs::read_to_string(out.join("spt_curve.csv")).expect("spt_curve.csv");
+    csv.lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect()
+}
+
+/// The same small test on the GPU backend (a software adapter counts) gives the CPU's curve within
+/// the backend-agreement tolerance before any bond breaks (validation.md: 1e-3). Without an
+/// adapter the test says so and passes, unless DEMBPM_REQUIRE_GPU=1 asks for real GPU tests.
+#[test]
+fn spt_script_on_the_gpu_backend_matches_the_cpu() {
+    let dir = scratch("spt_gpu");
+    let path = repo().join("scripts/spt.rhai");
+    let path = path.to_string_lossy();
+    let settings = [
+        "diameter=0.8",
+        "max_displacement=0.02",
+        "speed=1.0",
+        "frame_every=0.01",
+    ];
+    let run_on = |backend: &str| {
+        let mut args = vec!["script", path.as_ref(), "--backend", backend, "--out", backend];
+        for s in &settings {
+            args.extend(["--set", s]);
+        }
+        dembpm(&args, &dir, "")
+    };
+    let gpu = run_on("gpu");
+    let required = std::env::var("DEMBPM_REQUIRE_GPU").is_ok_and(|v| v == "1");
+    if gpu.code != 0 && gpu.stderr.contains("no GPU adapter") && !required {
+        println!("skipped, no GPU adapter: {}", gpu.stderr);
+        return;
+    }
+    assert_eq!(gpu.code, 0, "{}", gpu.all());
+    let cpu = run_on("cpu");
+    assert_eq!(cpu.code, 0, "{}", cpu.all());
+    let m = manifest(&dir.join("gpu"));
+    assert_eq!(m["backend"], "gpu");
+    assert!(m["adapter"].is_string(), "{m}");
+    assert_eq!(
+        m["extra"]["bonds_broken"], 0,
+        "the comparison holds before the first break"
+    );
+    let (f_gpu, f_cpu) = (forces(&dir.join("gpu")), forces(&dir.join("cpu")));
+    assert_eq!(f_gpu.len(), f_cpu.len());
+    let peak = f_cpu.iter().cloned().fold(0.0, f64::max);
+    let worst = f_gpu
+        .iter()
+        .zip(&f_cpu)
+        .map(|(g, c)| (g - c).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst <= 1e-3 * peak,
+        "largest force difference {worst} N of peak {peak} N"
+    );
+}

@@ -1,0 +1,51 @@
+//! The single-particle compression rig (rigs.md "SPT") on a small LF agglomerate: the curve and
+//! derived results are consistent, and the test is quasi-static — halving the plate speed moves
+//! the breakage force by less than 5 %. CI-sized: D = 1 mm (≈ 40 primaries).
+
+use dembpm_solver::agglomerate::{generate_lf, LfParams};
+use dembpm_solver::cpu::CpuBackend;
+use dembpm_solver::rig::paper::{PaperModel, PaperParameters};
+use dembpm_solver::rig::spt::{run_batch, SptConfig, SptResult, SptRun};
+use dembpm_solver::scene::Scene;
+
+fn run(speeds: &[f64]) -> Vec<SptResult> {
+    let agg = generate_lf(&LfParams { diameter: 1.0e-3, ..Default::default() }).unwrap();
+    let cpu = CpuBackend::new(None).unwrap();
+    let mut runs: Vec<SptRun> = speeds
+        .iter()
+        .map(|&speed| {
+            let (scene, materials, steel) = PaperParameters::of(PaperModel::Lf228).scene(1).unwrap();
+            let config = SptConfig { speed, max_displacement: 0.2e-3, ..Default::default() };
+            SptRun::new(scene, &agg, &materials, steel, config).unwrap()
+        })
+        .collect();
+    let mut advance = |scenes: &mut [Scene], steps: u64| scenes.iter_mut().map(|s| cpu.advance(s, steps)).collect();
+    for status in run_batch(&mut runs, &mut advance, &mut |_, _| {}) {
+        status.unwrap();
+    }
+    runs.iter().map(SptRun::result).collect()
+}
+
+#[test]
+fn spt_results_are_consistent_and_quasi_static() {
+    let r = run(&[0.4, 0.2]);
+    for res in &r {
+        let s = &res.samples;
+        assert!(s.len() > 20, "{} samples", s.len());
+        assert_eq!(s[0].displacement, 0.0);
+        assert!(s.windows(2).all(|w| w[1].displacement > w[0].displacement));
+        assert!(res.bonds_broken > 0, "the agglomerate must break");
+        let first = res.first_break_displacement.expect("a bond broke");
+        assert!(first <= res.breakage_displacement + 1e-12);
+        // The breakage force is a sampled force, the largest up to the breakage displacement.
+        let upto: Vec<_> = s.iter().filter(|x| x.displacement <= res.breakage_displacement).collect();
+        let max = upto.iter().map(|x| x.force).fold(0.0, f64::max);
+        assert_eq!(res.breakage_force, max);
+        // Energy: ∫F dx by trapezoids, bounded by the force envelope.
+        assert!(res.energy_to_breakage > 0.0);
+        assert!(res.energy_to_breakage <= res.breakage_force * res.breakage_displacement);
+        assert!(res.inertia_number < 1e-3, "inertia number {}", res.inertia_number);
+    }
+    let change = (r[1].breakage_force - r[0].breakage_force).abs() / r[0].breakage_force;
+    assert!(change < 0.05, "halving the speed moved the breakage force by {:.1} %", 100.0 * change);
+}
