@@ -1,7 +1,7 @@
 // Multi-particle compression test of a small bed of low-fidelity (LF) agglomerates in a steel
 // cylinder: placed at random, settled under gravity, compressed by a punch (rigs.md "MPT"). The
-// particle model and its assumptions are those of spt.rhai (paper 001, Table 2, and the solver's
-// documented defaults, solver/src/rig/paper.rs); the papers' full bed (2306 agglomerates of
+// particle model and its assumptions are those of spt.rhai (paper 001, Table 2, and the project's
+// documented choices, docs/parameters.md); the papers' full bed (2306 agglomerates of
 // 2.0–2.5 mm) is far beyond two CPU cores, so the defaults here are a bed of ten 1 mm agglomerates.
 //
 //   dembpm script scripts/mpt.rhai [--set count=20]
@@ -35,20 +35,21 @@ let dt_safety = arg("dt_safety", 0.1);
 let seed = arg("seed", 1);
 
 // As in spt.rhai: paper 001, Table 2 (E = 502 MPa, breakage strain 0.0033) and the assumptions
-// explained there (density 400 kg/m³, ν = 0.2, yield stress 0.6·E·ε_break in tension, compression
-// and shear, weakening 0.5, restitution 0.5, friction 0.9 / 0.8, bond diameter ratio 0.5).
+// explained there (density 400 kg/m³, ν = 0.2, yield stress 0.95·E·ε_break in tension, ten times
+// that in compression, a hundred times in shear, weakening 0.5, restitution 0.5, friction
+// 0.9 / 0.8, bond diameter ratio 0.8).
 let poraver = material("poraver", #{ density: 400.0, youngs: 502.0 * MPa, poisson: 0.2 });
 let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
-let yield_stress = 0.6 * 502.0 * MPa * 0.0033;
+let yield_stress = 0.95 * 502.0 * MPa * 0.0033;
 let bond = bond_model("microcracking", #{ youngs: 502.0 * MPa, poisson: 0.2, yield_stress: yield_stress,
-                                          compression_ratio: 1.0, shear_yield_stress: yield_stress,
+                                          compression_ratio: 10.0, shear_yield_stress: 100.0 * yield_stress,
                                           weakening: 0.5, breakage_strain: 0.0033 });
 let s = scene(#{ seed: seed });
 s.interaction(poraver, poraver, #{ restitution: 0.5, sliding_friction: 0.9 });
 s.interaction(poraver, steel, #{ restitution: 0.5, sliding_friction: 0.8 });
 
 let agg = agglomerate_lf(#{ diameter: diameter, primary_diameter: primary_diameter, material: poraver,
-                            bond: bond, bond_diameter_ratio: 0.5, seed: seed });
+                            bond: bond, bond_diameter_ratio: 0.8, seed: seed });
 print(`${count} LF agglomerates of ${agg.particle_count} primaries and ${agg.bond_count} bonds`);
 
 let r = rigs::mpt(#{ agglomerate: agg, wall_material: steel, scene: s, count: count,

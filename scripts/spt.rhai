@@ -9,8 +9,8 @@
 // when `data` is given), VTK frames frame_*.vtu with the series frame.pvd, and manifest.json with
 // the results.
 //
-// Values the papers do not give are the solver's documented defaults for this particle
-// (solver/src/rig/paper.rs), each marked "assumption" below.
+// Values the papers do not give are the project's documented choices (docs/parameters.md), each
+// marked "assumption" below.
 //
 // Knobs (--set key=value; lengths in mm): diameter, primary_diameter, speed [m/s],
 // max_displacement, frame_every, dt_safety, seed, data. A test-sized run:
@@ -21,8 +21,8 @@ import "rigs" as rigs;
 let diameter = arg("diameter", 2.28) * mm;
 let primary_diameter = arg("primary_diameter", 0.25) * mm;
 // Assumption: 0.1 m/s keeps the inertia number near 1e-4, well inside the quasi-static range
-// (the rig warns above 1e-3), and runs in about a minute on two cores; the papers' machine was
-// far slower, which the model cannot afford and, quasi-static, does not need.
+// (the rig warns above 1e-3), and halves the run time of the documented 0.05 m/s; the papers'
+// machine was far slower, which the model cannot afford and, quasi-static, does not need.
 let speed = arg("speed", 0.1);
 let max_displacement = arg("max_displacement", 0.4) * mm;
 let frame_every = arg("frame_every", 0.05) * mm;
@@ -37,12 +37,12 @@ let poraver = material("poraver", #{ density: 400.0, youngs: 502.0 * MPa, poisso
 let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
 
 // Paper 001, Table 2: E = 502 MPa, breakage strain 0.0033. Assumptions: Poisson ratio 0.2; yield
-// stress 60 % of the stress a bond carries at its breakage strain (E·ε_break ≈ 1.66 MPa), so
-// micro-cracks come before breakage; the same yield stress in compression and in shear;
-// weakening factor 0.5.
-let yield_stress = 0.6 * 502.0 * MPa * 0.0033;
+// stress 95 % of the stress a bond carries at its breakage strain (E·ε_break ≈ 1.66 MPa), so
+// micro-cracks show as small drops shortly before the bonds break; ten times that in compression
+// and a hundred times in shear (cracking in tension only); weakening factor 0.5.
+let yield_stress = 0.95 * 502.0 * MPa * 0.0033;
 let bond = bond_model("microcracking", #{ youngs: 502.0 * MPa, poisson: 0.2, yield_stress: yield_stress,
-                                          compression_ratio: 1.0, shear_yield_stress: yield_stress,
+                                          compression_ratio: 10.0, shear_yield_stress: 100.0 * yield_stress,
                                           weakening: 0.5, breakage_strain: 0.0033 });
 
 // Assumptions: restitution 0.5; sliding friction 0.9 between primaries and 0.8 against steel; no
@@ -51,9 +51,10 @@ let s = scene(#{ seed: seed });
 s.interaction(poraver, poraver, #{ restitution: 0.5, sliding_friction: 0.9 });
 s.interaction(poraver, steel, #{ restitution: 0.5, sliding_friction: 0.8 });
 
-// Assumption: bond diameter half the primary diameter.
+// Assumption: bond diameter 0.8 primary diameters, which puts the breakage force near the
+// papers' 13 N with the papers' E and ε_break.
 let agg = agglomerate_lf(#{ diameter: diameter, primary_diameter: primary_diameter, material: poraver,
-                            bond: bond, bond_diameter_ratio: 0.5, seed: seed });
+                            bond: bond, bond_diameter_ratio: 0.8, seed: seed });
 print(`LF agglomerate: ${agg.particle_count} primaries, ${agg.bond_count} bonds`);
 
 let r = rigs::spt(#{ agglomerate: agg, plate_material: steel, scene: s, speed: speed,

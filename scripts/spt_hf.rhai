@@ -4,8 +4,8 @@
 //
 //   dembpm script scripts/spt_hf.rhai [--set data=../shared/data/spt_mean_2.0-2.5mm.csv]
 //
-// Values the papers do not give are the solver's documented defaults for this particle
-// (solver/src/rig/paper.rs), each marked "assumption" below.
+// Values the papers do not give are the project's documented choices (docs/parameters.md), each
+// marked "assumption" below.
 //
 // Writes the same files as spt.rhai (rigs::save_spt, VTK frames frame_*.vtu / frame.pvd). The
 // full particle has about 2100 primaries on a four times smaller time step than LF: expect a
@@ -36,17 +36,18 @@ let wax = material("wax", #{ density: 980.0, youngs: 2441.0 * MPa, poisson: 0.35
 let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
 
 // Paper 000, Table 1: breakage strain 0.0050 (Poraver–Poraver) and 0.0026 (wax–wax and
-// wax–Poraver). Assumptions: yield stress 60 % of the stress a bond carries at its breakage
-// strain (E·ε_break), the same in compression and in shear; weakening factor 0.5.
-let core_yield = 0.6 * 861.0 * MPa * 0.0050;
+// wax–Poraver). Assumptions: yield stress 95 % of the stress a bond carries at its breakage
+// strain (E·ε_break), ten times that in compression and a hundred times in shear; weakening
+// factor 0.5.
+let core_yield = 0.95 * 861.0 * MPa * 0.0050;
 let core_bond = bond_model("microcracking", #{ youngs: 861.0 * MPa, poisson: 0.2, yield_stress: core_yield,
-                                               compression_ratio: 1.0, shear_yield_stress: core_yield,
+                                               compression_ratio: 10.0, shear_yield_stress: 100.0 * core_yield,
                                                weakening: 0.5, breakage_strain: 0.0050 });
-let coating_yield = 0.6 * 2441.0 * MPa * 0.0026;
+let coating_yield = 0.95 * 2441.0 * MPa * 0.0026;
 let coating_bond = bond_model("microcracking", #{ youngs: 2441.0 * MPa, poisson: 0.35,
-                                                  yield_stress: coating_yield, compression_ratio: 1.0,
-                                                  shear_yield_stress: coating_yield, weakening: 0.5,
-                                                  breakage_strain: 0.0026 });
+                                                  yield_stress: coating_yield, compression_ratio: 10.0,
+                                                  shear_yield_stress: 100.0 * coating_yield,
+                                                  weakening: 0.5, breakage_strain: 0.0026 });
 
 // Paper 000, Table 1: sliding friction wax–wax 0.5273, wax–steel 0.8306, wax–Poraver 0.9000.
 // Assumptions: restitution 0.5 for every pair; sliding friction Poraver–Poraver 0.9 and
@@ -58,11 +59,11 @@ s.interaction(wax, poraver, #{ restitution: 0.5, sliding_friction: 0.9000 });
 s.interaction(poraver, poraver, #{ restitution: 0.5, sliding_friction: 0.9 });
 s.interaction(poraver, steel, #{ restitution: 0.5, sliding_friction: 0.8 });
 
-// Assumption: bond diameter half the smaller primary diameter of the pair.
+// Assumption: bond diameter 0.8 times the smaller primary diameter of the pair.
 let agg = agglomerate_hf(#{ diameter: diameter, primary_diameter: primary_diameter,
                             coating_primary_diameter: coating_primary_diameter,
                             material: poraver, bond: core_bond, coating_material: wax,
-                            coating_bond: coating_bond, bond_diameter_ratio: 0.5, seed: seed });
+                            coating_bond: coating_bond, bond_diameter_ratio: 0.8, seed: seed });
 print(`HF agglomerate: ${agg.particle_count} primaries, ${agg.bond_count} bonds`);
 
 let r = rigs::spt(#{ agglomerate: agg, plate_material: steel, scene: s, speed: speed,

@@ -79,7 +79,7 @@ pub fn describe(err: &EvalAltResult, script: &str) -> String {
     };
     let mut locate = |pos: Position, source: &str, within: Option<&str>| {
         if let (Some(line), column) = (pos.line(), pos.position()) {
-            text.push_str(&format!("\n  at {} line {line}", display_source(source)));
+            text.push_str(&format!("\n  at {} line {line}", display_source(source, script)));
             if let Some(column) = column {
                 text.push_str(&format!(", position {column}"));
             }
@@ -109,12 +109,18 @@ fn message(err: &EvalAltResult) -> String {
     text.strip_prefix("Runtime error: ").unwrap_or(text).to_string()
 }
 
-/// Sources are reported by file name: the full path of a library module adds nothing a user can
-/// act on.
-fn display_source(source: &str) -> String {
-    std::path::Path::new(source)
+/// Where an error is, as a user finds it: the main script by its file name (`script` is its
+/// path), a library module by its file (Rhai names it by its import path, `rigs`).
+fn display_source(source: &str, script: &str) -> String {
+    let path = std::path::Path::new(source);
+    let name = path
         .file_name()
-        .map_or_else(|| source.to_string(), |n| n.to_string_lossy().into_owned())
+        .map_or_else(|| source.to_string(), |n| n.to_string_lossy().into_owned());
+    if source == script || path.extension().is_some() {
+        name
+    } else {
+        format!("{name}.rhai")
+    }
 }
 
 fn function_label(name: &str) -> String {

@@ -14,6 +14,7 @@ use crate::options::OptionMap;
 use dembpm_solver::agglomerate::{
     generate_hf, generate_lf, Agglomerate, AgglomerateModel, GapWindow, HfParams, LfParams,
 };
+use dembpm_solver::rig::paper::{PaperModel, PaperParameters};
 use dembpm_solver::rig::place::{self, AgglomerateMaterials};
 use dembpm_solver::scene::{BondModel, Material};
 use dembpm_solver::DVec3;
@@ -21,11 +22,6 @@ use rhai::plugin::*;
 use rhai::{CustomType, Map, TypeBuilder, INT};
 use std::path::Path;
 use std::sync::Arc;
-
-/// Bond diameter d_b as a fraction of the smaller primary diameter of the pair. The papers do not
-/// give it; this is an assumption, chosen so that the LF paper particle breaks near the papers'
-/// force (docs/scripting.md, "Assumed defaults").
-pub const DEFAULT_BOND_DIAMETER_RATIO: f64 = 0.5;
 
 /// What the primaries and bond classes become in a scene.
 #[derive(Clone, Debug, PartialEq)]
@@ -94,7 +90,9 @@ fn read_assignment(o: &OptionMap, model: AgglomerateModel) -> ScriptResult<Assig
             o.object::<BondModelValue>("coating_bond", "a bond_model")?.0,
         ),
     };
-    let bond_diameter_ratio = o.positive_or("bond_diameter_ratio", DEFAULT_BOND_DIAMETER_RATIO)?;
+    // Not in the papers: the project's documented choice (docs/parameters.md), from its one place.
+    let default_ratio = PaperParameters::of(PaperModel::Lf228).bond_diameter_ratio;
+    let bond_diameter_ratio = o.positive_or("bond_diameter_ratio", default_ratio)?;
     Ok(Assignment {
         core,
         coating,

@@ -4,6 +4,7 @@
 pub mod agglomerate;
 pub mod bond;
 pub mod curve;
+pub mod io;
 pub mod material;
 pub mod particle;
 pub mod plot;
@@ -38,6 +39,7 @@ pub fn register(engine: &mut Engine) {
         exported_module!(rig::spt::functions),
         exported_module!(rig::mpt::functions),
         exported_module!(run::functions),
+        exported_module!(io::functions),
         units::module(),
     ] {
         engine.register_global_module(module.into());

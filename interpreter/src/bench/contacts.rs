@@ -18,9 +18,9 @@ fn settled_scene(args: &BenchArgs, n: usize, cpu: &CpuBackend) -> Result<Scene, 
         s.options.skin = Some(skin);
     }
     lattice::add_box(&mut s, m, n);
-    match &args.start {
+    match args.start.as_deref().filter(|p| !p.is_empty()) {
         Some(path) => {
-            for (x, r) in lattice::read_packing(path)? {
+            for (x, r) in lattice::read_packing(std::path::Path::new(path))? {
                 s.add_sphere(x, r, m).map_err(|e| e.to_string())?;
             }
         }

@@ -36,8 +36,9 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
     /// A settled packing (lines `x y z r`, SI; `.gz` allowed) to start the contacts case from.
+    /// (An empty value means none, so one command template serves every peer scene.)
     #[arg(long)]
-    pub start: Option<std::path::PathBuf>,
+    pub start: Option<String>,
     /// Verlet skin [m] (default 0.2 mm, the peers' setting).
     #[arg(long)]
     pub skin: Option<f64>,

@@ -26,8 +26,9 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
         .map(|(chunk, ((((f_j, t_i), t_j), xi), touching))| {
             let base = chunk * CHUNK;
             let mut peak: f64 = 0.0;
-            for s in 0..f_j.len() {
-                let (i, j) = (ii[base + s] as usize, jj[base + s] as usize);
+            let pairs = ii[base..base + f_j.len()].iter().zip(&jj[base..base + f_j.len()]);
+            for (s, (&i, &j)) in pairs.enumerate() {
+                let (i, j) = (i as usize, j as usize);
                 let d = p.position[j] - p.position[i];
                 let dist2 = d.length_squared();
                 let reach = p.radius[i] + p.radius[j];

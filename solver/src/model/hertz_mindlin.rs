@@ -36,13 +36,14 @@ pub struct ContactOutput {
 }
 
 /// Relative velocity at the contact point, j minus i (physics.md §2), with lever arms r' = r − δ/2.
-#[inline]
+#[inline(always)]
 pub fn contact_velocity(v_i: DVec3, w_i: DVec3, arm_i: f64, v_j: DVec3, w_j: DVec3, arm_j: f64, n: DVec3) -> DVec3 {
     (v_j + w_j.cross(-arm_j * n)) - (v_i + w_i.cross(arm_i * n))
 }
 
 /// Forces of one step of a touching contact; `xi` is the tangential spring of the last step.
-#[inline]
+// Inlined into the contact loops: the input and output structs then stay in registers.
+#[inline(always)]
 pub fn hertz_mindlin(c: &PairConstants, inp: &ContactInput, xi: DVec3, dt: f64, attractive: bool) -> ContactOutput {
     let n = inp.n;
     let delta = inp.overlap;

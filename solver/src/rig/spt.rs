@@ -276,13 +276,15 @@ impl SptRun {
 /// The breakage peak (rigs.md: "the peak before the main drop"): the largest force reached before
 /// the force first falls by `drop` of it. Crushed fragments between the plates can carry load
 /// again later; those later peaks depend on how the fragments rearrange (and on the plate speed),
-/// the first structural failure does not. Without such a drop: the largest force.
+/// the first structural failure does not. A drop counts only once a bond has broken (the first
+/// contacts settling are no break). Without such a drop: the largest force.
 pub fn breakage_peak(s: &[SptSample], drop: f64) -> (usize, f64) {
+    let initial = s.first().map_or(0, |x| x.intact_bonds);
     let mut best = (0, 0.0);
     for (k, x) in s.iter().enumerate() {
         if x.force > best.1 {
             best = (k, x.force);
-        } else if x.force < (1.0 - drop) * best.1 {
+        } else if x.force < (1.0 - drop) * best.1 && x.intact_bonds < initial {
             return best;
         }
     }
@@ -324,7 +326,8 @@ pub fn run_batch(
 mod tests {
     use super::*;
 
-    fn samples(forces: &[f64]) -> Vec<SptSample> {
+    /// Samples with the given forces; bonds start breaking at sample `first_break`.
+    fn samples(forces: &[f64], first_break: usize) -> Vec<SptSample> {
         forces
             .iter()
             .enumerate()
@@ -333,7 +336,7 @@ mod tests {
                 displacement: k as f64 * 1e-6,
                 force: f,
                 bottom_force: f,
-                intact_bonds: 0,
+                intact_bonds: if k < first_break { 100 } else { 99 },
                 microcracks: 0,
             })
             .collect()
@@ -343,10 +346,13 @@ mod tests {
     fn breakage_peak_is_the_peak_before_the_first_large_drop() {
         // A micro-crack dip of 10 % is not the main break; the 50 % drop after 8 N is, even though
         // the fragments later carry 9 N.
-        let s = samples(&[0.0, 2.0, 4.0, 3.6, 6.0, 8.0, 4.0, 9.0, 1.0]);
+        let s = samples(&[0.0, 2.0, 4.0, 3.6, 6.0, 8.0, 4.0, 9.0, 1.0], 3);
         assert_eq!(breakage_peak(&s, 0.15), (5, 8.0));
+        // A drop before any bond broke (contacts settling) is not the break.
+        let s = samples(&[0.0, 2.0, 1.0, 3.0, 6.0, 2.0], 4);
+        assert_eq!(breakage_peak(&s, 0.15), (4, 6.0));
         // Without a large drop the largest force counts.
-        let s = samples(&[0.0, 1.0, 2.0, 1.9, 3.0]);
+        let s = samples(&[0.0, 1.0, 2.0, 1.9, 3.0], 0);
         assert_eq!(breakage_peak(&s, 0.15), (4, 3.0));
     }
 }

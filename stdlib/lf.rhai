@@ -1,0 +1,85 @@
+// The low-fidelity (LF) agglomerate of paper 001 as a flat map of free parameters, and the
+// single-particle tests it makes: what a sensitivity study varies and a calibration fits.
+//
+//   import "lf" as lf;
+//   let p = lf::parameters();            // paper 001 Table 2 and docs/parameters.md
+//   p.youngs = 600.0 * MPa;
+//   let results = lf::spt_batch([p], lf::rig());
+//
+// Units are SI. Young's modulus and the Poisson ratio are shared by the primaries and their bonds,
+// as in the papers ("Poraver bonds and particles").
+
+import "rigs" as rigs;
+
+// Paper 001, Table 2: youngs, breakage_strain. Everything else is this project's choice
+// (docs/parameters.md, solver/src/rig/paper.rs), repeated here so that a study can vary it.
+fn parameters() {
+    #{
+        youngs: 502.0e6,
+        breakage_strain: 0.0033,
+        poisson: 0.2,
+        density: 400.0,
+        // micro-crack yield stress Y = yield_fraction · E · ε_break
+        yield_fraction: 0.95,
+        // compressive yield = compression_ratio · Y; shear yield = shear_yield_fraction · Y
+        compression_ratio: 10.0,
+        shear_yield_fraction: 100.0,
+        weakening: 0.5,
+        friction_particles: 0.9,
+        friction_plate: 0.8,
+        restitution: 0.5,
+        bond_diameter_ratio: 0.8
+    }
+}
+
+// The test itself: agglomerate size and seed, plate speed, sampling and stop. The defaults are the
+// papers' particle (D = 2.28 mm, primaries 0.25 mm) at the rig's quasi-static speed.
+fn rig() {
+    #{ diameter: 2.28e-3, primary_diameter: 0.25e-3, seed: 1, speed: 0.05, max_displacement: 0.4e-3,
+       sample_spacing: 1.0e-6, dt_safety: 0.1, stop_fraction: 0.08 }
+}
+
+private fn checked(p, defaults, what) {
+    for key in p.keys() {
+        if !(key in defaults) {
+            throw `lf: unknown ${what} ``${key}`` (known: ${defaults.keys()})`;
+        }
+    }
+    let all = defaults;
+    all.mixin(p);
+    all
+}
+
+private fn bond(p) {
+    let y = p.yield_fraction * p.youngs * p.breakage_strain;
+    bond_model("microcracking", #{ youngs: p.youngs, poisson: p.poisson, yield_stress: y,
+                                   compression_ratio: p.compression_ratio,
+                                   shear_yield_stress: p.shear_yield_fraction * y,
+                                   weakening: p.weakening, breakage_strain: p.breakage_strain })
+}
+
+// The option map of rigs::spt for parameters `p` (missing keys take parameters()) and test `r`
+// (missing keys take rig()). Unknown keys are an error: a misspelt parameter would otherwise be
+// varied without effect.
+fn spt_options(p, r) {
+    let p = checked(p, parameters(), "parameter");
+    let r = checked(r, rig(), "rig setting");
+    let poraver = material("poraver", #{ density: p.density, youngs: p.youngs, poisson: p.poisson });
+    // Structural steel plates (docs/parameters.md).
+    let steel = material("steel", #{ density: 7850.0, youngs: 210.0e9, poisson: 0.3 });
+    let s = scene(#{ seed: r.seed });
+    s.interaction(poraver, poraver, #{ restitution: p.restitution, sliding_friction: p.friction_particles });
+    s.interaction(poraver, steel, #{ restitution: p.restitution, sliding_friction: p.friction_plate });
+    let agg = agglomerate_lf(#{ diameter: r.diameter, primary_diameter: r.primary_diameter,
+                                material: poraver, bond: bond(p),
+                                bond_diameter_ratio: p.bond_diameter_ratio, seed: r.seed });
+    #{ agglomerate: agg, plate_material: steel, scene: s, seed: r.seed, speed: r.speed,
+       max_displacement: r.max_displacement, sample_spacing: r.sample_spacing,
+       dt_safety: r.dt_safety, stop_fraction: r.stop_fraction }
+}
+
+// One single-particle test per parameter map, as one batch (all CPU cores or one GPU
+// submission). Returns the result maps of rigs::spt_batch, in order.
+fn spt_batch(sets, r) {
+    rigs::spt_batch(sets.map(|p| spt_options(p, r)))
+}

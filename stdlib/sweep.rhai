@@ -1,0 +1,181 @@
+// Parameter sweeps: lists and grids of parameter sets, run as batches, written row by row to a
+// CSV file and resumed after an interruption without redoing finished rows.
+//
+//   import "sweep" as sweep;
+//   let sets = sweep::grid(#{ youngs: [300.0e6, 500.0e6], breakage_strain: [0.003, 0.004] });
+//   let rows = sweep::run(sets, |batch| lf::spt_batch(batch, rig),
+//                         #{ file: out("sweep.csv"), outputs: ["breakage_force"], batch: 4 });
+//
+// A parameter set is a map of numbers. The runner receives a batch (an array of sets) and returns
+// one result map per set, so a batch maps onto one rigs::spt_batch call.
+
+private fn check_numbers(set, what) {
+    for key in set.keys() {
+        let t = type_of(set[key]);
+        if t != "f64" && t != "i64" {
+            throw `sweep: ${what}: ``${key}`` must be a number, got ${set[key]}`;
+        }
+    }
+}
+
+// Every combination of the values in `axes` (a map of name → array of values): an array of
+// parameter maps. Names vary in the map's order (alphabetical), the last one fastest.
+fn grid(axes) {
+    let sets = [#{}];
+    for name in axes.keys() {
+        let values = axes[name];
+        if type_of(values) != "array" || values.len() == 0 {
+            throw `sweep::grid: ``${name}`` must be a non-empty array of values, got ${values}`;
+        }
+        let next = [];
+        for s in sets {
+            for v in values {
+                let t = s;
+                t[name] = v;
+                next.push(t);
+            }
+        }
+        sets = next;
+    }
+    sets.map(|s| { check_numbers(s, "grid"); s })
+}
+
+// `base` with each map of `changes` applied in turn: an array of parameter maps, e.g. one
+// parameter changed at a time.
+fn list(base, changes) {
+    changes.map(|c| {
+        let s = base;
+        s.mixin(c);
+        check_numbers(s, "list");
+        s
+    })
+}
+
+// The CSV columns: the run's position in the list, its parameters, its outputs.
+private fn columns(names, outputs) {
+    let c = ["index"];
+    c += names;
+    c += outputs;
+    c
+}
+
+private fn row_of(k, set, names, outputs, result) {
+    let row = [k];
+    for n in names { row.push(set[n]); }
+    for o in outputs {
+        let v = if type_of(result) == "map" && o in result { result[o] } else { () };
+        let t = type_of(v);
+        row.push(if t == "f64" || t == "i64" { v } else { () });
+    }
+    row
+}
+
+private fn as_map(row, names, outputs) {
+    let m = #{ index: row[0].to_int() };
+    for j in 0..names.len() { m[names[j]] = row[1 + j]; }
+    for j in 0..outputs.len() { m[outputs[j]] = row[1 + names.len() + j]; }
+    m
+}
+
+// The rows already in the file, by index; a row that does not belong to this list (another
+// parameter value at its index) means the file holds another study.
+private fn finished(rows, sets, names, file) {
+    let done = #{};
+    for row in rows {
+        let k = row[0].to_int();
+        if k < 0 || k >= sets.len() || `${k}` in done {
+            throw `sweep::run: ${file} has a row with index ${k} that this list of ${sets.len()} sets cannot have; remove the file or choose another`;
+        }
+        for j in 0..names.len() {
+            if row[1 + j] != sets[k][names[j]].to_float() {
+                throw `sweep::run: ${file} row ${k} has ${names[j]} = ${row[1 + j]}, the list ${sets[k][names[j]]}: the file holds another study`;
+            }
+        }
+        done[`${k}`] = row;
+    }
+    done
+}
+
+private fn settings(opts) {
+    let known = ["file", "outputs", "batch", "stop_after"];
+    for key in opts.keys() {
+        if !known.contains(key) {
+            throw `sweep::run: unknown key ``${key}`` (known keys: ${known})`;
+        }
+    }
+    if !("outputs" in opts) || type_of(opts.outputs) != "array" {
+        throw "sweep::run: ``outputs`` must name the result keys to record, e.g. [\"breakage_force\"]";
+    }
+    let o = #{ file: opts.file ?? "", outputs: opts.outputs, batch: opts.batch ?? 8,
+               stop_after: opts.stop_after ?? -1 };
+    if type_of(o.batch) != "i64" || o.batch < 1 {
+        throw `sweep::run: ``batch`` must be a whole number >= 1, got ${o.batch}`;
+    }
+    o
+}
+
+// A value a run did not give: NaN, as the CSV file stores it.
+private fn missing() { 0.0 / 0.0 }
+
+// A row as the file gives it back: every value a float (the file keeps floats exactly).
+private fn as_stored(row) {
+    row.map(|v| if v == () { missing() } else { v.to_float() })
+}
+
+private fn run_batch(runner, sets, indices) {
+    let batch = indices.map(|k| sets[k]);
+    let results = runner.call(batch);
+    if type_of(results) != "array" || results.len() != batch.len() {
+        throw `sweep::run: the runner must return one result per set (${batch.len()}), got ${results}`;
+    }
+    for k in 0..results.len() {
+        if type_of(results[k]) == "map" && "error" in results[k] {
+            print(`sweep::run: set ${indices[k]} failed: ${results[k].error}`);
+        }
+    }
+    results
+}
+
+// Runs every set of `sets` through `runner` in batches and returns one map per set (index,
+// parameters, outputs as floats; NaN where a run gave no value), in the order of `sets`.
+// Options: outputs (required: the result keys recorded), file (CSV; rows already there are not
+// run again), batch (sets per runner call, 8), stop_after (stop after this many new rows: a
+// planned interruption; the result then holds the finished rows only).
+fn run(sets, runner, opts) {
+    let o = settings(opts);
+    if sets.len() == 0 { return []; }
+    let names = sets[0].keys();
+    for s in sets {
+        check_numbers(s, "run");
+        if s.keys() != names {
+            throw `sweep::run: every set needs the parameters ${names}, got ${s.keys()}`;
+        }
+    }
+    let file = o.file != "";
+    let table = if file { csv_appender(o.file, columns(names, o.outputs)) } else { () };
+    let done = finished(if file { table.rows } else { [] }, sets, names, o.file);
+    let pending = [];
+    for k in 0..sets.len() {
+        if !(`${k}` in done) { pending.push(k); }
+    }
+    let added = 0;
+    while pending.len() > 0 && added != o.stop_after {
+        let n = o.batch.min(pending.len());
+        if o.stop_after >= 0 { n = n.min(o.stop_after - added); }
+        let indices = pending.extract(0, n);
+        pending = pending.extract(n);
+        let results = run_batch(runner, sets, indices);
+        for j in 0..indices.len() {
+            let k = indices[j];
+            let row = row_of(k, sets[k], names, o.outputs, results[j]);
+            if file { table.add_row(row); }
+            done[`${k}`] = as_stored(row);
+            added += 1;
+        }
+    }
+    let out = [];
+    for k in 0..sets.len() {
+        if `${k}` in done { out.push(as_map(done[`${k}`], names, o.outputs)); }
+    }
+    out
+}
