@@ -83,3 +83,37 @@ fn spt_options(p, r) {
 fn spt_batch(sets, r) {
     rigs::spt_batch(sets.map(|p| spt_options(p, r)))
 }
+
+// parameters() with every value that the command line sets (`--set youngs=600e6`, SI units): the
+// assumed parameters of a study stay visible and changeable in one place.
+fn parameters_from_args() {
+    let p = parameters();
+    for key in p.keys() {
+        p[key] = arg(key, p[key]);
+    }
+    p
+}
+
+// rig() from the command line, in the units a user types: diameter, primary_diameter and
+// max_displacement in mm, sample_spacing in µm, speed in m/s, dt_safety, stop_fraction (0: never
+// stop on the force drop) and agglomerate_seed. `defaults` (same units) replaces rig()'s values
+// where a study has its own, e.g. #{ speed: 0.25 }.
+fn rig_from_args(defaults) {
+    let d = rig();
+    let mm = 1.0e-3;
+    let stop = given(defaults, "stop_fraction", d.stop_fraction);
+    #{
+        diameter: given(defaults, "diameter", d.diameter / mm) * mm,
+        primary_diameter: given(defaults, "primary_diameter", d.primary_diameter / mm) * mm,
+        max_displacement: given(defaults, "max_displacement", d.max_displacement / mm) * mm,
+        sample_spacing: given(defaults, "sample_spacing", d.sample_spacing / 1.0e-6) * 1.0e-6,
+        speed: given(defaults, "speed", d.speed),
+        dt_safety: given(defaults, "dt_safety", d.dt_safety),
+        stop_fraction: if stop > 0.0 { stop } else { () },
+        seed: given(defaults, "agglomerate_seed", d.seed)
+    }
+}
+
+private fn given(defaults, key, value) {
+    arg(key, defaults[key] ?? value)
+}

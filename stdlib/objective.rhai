@@ -34,3 +34,26 @@ fn peak_displacement_error(measured, simulated) {
     let m = measured.peak().x;
     (simulated.peak().x - m) / m
 }
+
+// --- Several curves and terms ---
+
+// Σ weights[k] · values[k]: one number from several measures of disagreement.
+fn weighted_sum(values, weights) {
+    if values.len() != weights.len() {
+        throw `objective::weighted_sum: ${values.len()} values for ${weights.len()} weights`;
+    }
+    let s = 0.0;
+    for k in 0..values.len() { s += weights[k].to_float() * values[k].to_float(); }
+    s
+}
+
+// Σ weights[k] · l2(measured[k], simulated[k], n): a calibration against several measured curves
+// at once (e.g. several diameter fractions, or one curve per test speed).
+fn weighted_l2(measured, simulated, weights, n) {
+    if measured.len() != simulated.len() {
+        throw `objective::weighted_l2: ${measured.len()} measured and ${simulated.len()} simulated curves`;
+    }
+    let terms = [];
+    for k in 0..measured.len() { terms.push(l2(measured[k], simulated[k], n)); }
+    weighted_sum(terms, weights)
+}

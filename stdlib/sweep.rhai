@@ -139,8 +139,9 @@ private fn run_batch(runner, sets, indices) {
 // Runs every set of `sets` through `runner` in batches and returns one map per set (index,
 // parameters, outputs as floats; NaN where a run gave no value), in the order of `sets`.
 // Options: outputs (required: the result keys recorded), file (CSV; rows already there are not
-// run again), batch (sets per runner call, 8), stop_after (stop after this many new rows: a
-// planned interruption; the result then holds the finished rows only).
+// run again), batch (sets per runner call, 8; batch k holds sets k·batch … (k+1)·batch − 1),
+// stop_after (stop once this many new rows are written, at the end of a batch: a planned
+// interruption; the result then holds the finished rows only).
 fn run(sets, runner, opts) {
     let o = settings(opts);
     if sets.len() == 0 { return []; }
@@ -154,16 +155,17 @@ fn run(sets, runner, opts) {
     let file = o.file != "";
     let table = if file { csv_appender(o.file, columns(names, o.outputs)) } else { () };
     let done = finished(if file { table.rows } else { [] }, sets, names, o.file);
-    let pending = [];
-    for k in 0..sets.len() {
-        if !(`${k}` in done) { pending.push(k); }
-    }
+    // Batches are fixed slices of the list, whatever was finished before: a run's samples can
+    // depend on its batch companions (a batch samples at its finest interval), so a resumed sweep
+    // gets the values of an uninterrupted one only if it runs the same batches.
     let added = 0;
-    while pending.len() > 0 && added != o.stop_after {
-        let n = o.batch.min(pending.len());
-        if o.stop_after >= 0 { n = n.min(o.stop_after - added); }
-        let indices = pending.extract(0, n);
-        pending = pending.extract(n);
+    for first in range(0, sets.len(), o.batch) {
+        if o.stop_after >= 0 && added >= o.stop_after { break; }
+        let indices = [];
+        for k in first..(first + o.batch).min(sets.len()) {
+            if !(`${k}` in done) { indices.push(k); }
+        }
+        if indices.len() == 0 { continue; }
         let results = run_batch(runner, sets, indices);
         for j in 0..indices.len() {
             let k = indices[j];

@@ -62,7 +62,20 @@ fn quiet_panics(command: impl FnOnce() -> Result<(), Failure>) -> Result<(), Fai
     command()
 }
 
+/// Mesa's Vulkan drivers print "XDG_RUNTIME_DIR is invalid" on every adapter probe when the
+/// variable is unset (headless machines, CI): point it at a private folder before any thread or
+/// adapter exists, so the warning does not look like an error of the run.
+fn give_vulkan_a_runtime_dir() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let dir = std::env::temp_dir().join("dembpm-runtime");
+        if std::fs::create_dir_all(&dir).is_ok() {
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        }
+    }
+}
+
 fn main() -> ExitCode {
+    give_vulkan_a_runtime_dir();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Script(args) => quiet_panics(|| run::run(&args)),

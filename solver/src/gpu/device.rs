@@ -54,8 +54,11 @@ pub enum AdapterPreference {
 }
 
 fn instance() -> wgpu::Instance {
-    // WGPU_BACKEND (e.g. "vulkan") narrows the search; without it every compiled backend is tried.
-    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+    // Vulkan, Metal and DX12 by default: probing GL on a headless Linux machine prints display
+    // warnings and never finds better compute. WGPU_BACKEND (e.g. "gl") overrides the choice.
+    let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
+    descriptor.backends = wgpu::Backends::PRIMARY;
+    wgpu::Instance::new(descriptor.with_env())
 }
 
 fn usable(adapter: &wgpu::Adapter) -> bool {

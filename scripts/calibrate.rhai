@@ -1,0 +1,134 @@
+// Calibration of the low-fidelity (LF) particle against the averaged single-particle curve of the
+// 2.0–2.5 mm fraction, as paper 001 calibrates it: the parameters the sensitivity study found
+// sensitive (by default Young's modulus of primaries and bonds and the bond breakage strain) are
+// fitted by a particle swarm minimising ‖F_measured − F_simulated‖₂ at matched displacements;
+// every other parameter keeps its assumed value (lf::parameters(), docs/parameters.md).
+//
+//   dembpm script scripts/calibrate.rhai [--set data=../shared/data/spt_mean_2.0-2.5mm.csv]
+//
+// Writes into the output folder: fitted.json (the fitted and fixed parameters, the objective, the
+// paper's values, where the fit deviates, simulations per second), convergence.csv / .png / .svg
+// (best objective per iteration, time per iteration), fit.png / .svg (measured, calibrated and
+// paper-parameter curves), fit_curve.csv, pso_checkpoint.json, and manifest.json. Rerunning with
+// the same --out resumes from the checkpoint (`--set fresh=true` starts again).
+//
+// Cost (2 shared CPU cores): the default, 8 particles × 8 iterations of a 2.28 mm LF test at
+// 0.5 m/s, is 64 tests plus 2 for the fit plot, about 25 s each (longer for stiff members): half
+// an hour. The papers' size, e.g. --set particles=30 --set iterations=30 --set speed=0.05, is
+// about 900 tests of several minutes each: a GPU or a long night.
+//
+// Knobs (--set key=value):
+//   data                 measured curve (displacement_m, force_N), relative to the current folder
+//   parameters           the fitted parameters, comma-separated names of lf::parameters()
+//   <name>_min, <name>_max   bounds of a fitted parameter (SI; defaults below)
+//   <name>               the value of an assumed parameter (SI), e.g. --set yield_fraction=0.9
+//   particles, iterations, seed, inertia, cognitive, social     the swarm
+//   points               displacements at which the curves are compared (81: every 5 µm)
+//   diameter, primary_diameter, max_displacement [mm], speed [m/s], sample_spacing [µm],
+//   dt_safety, stop_fraction, agglomerate_seed     the test (lf::rig_from_args)
+//   fresh                true: ignore an existing checkpoint
+// A test-sized run: --set diameter=0.8 --set max_displacement=0.05 --set particles=3
+//                   --set iterations=2
+
+import "lf" as lf;
+import "pso" as pso;
+import "objective" as objective;
+import "curves" as curves;
+
+// Assumption: 0.5 m/s keeps the inertia number near 6e-4 on the 2.28 mm particle, below the
+// quasi-static limit 1e-3, at a tenth of the cost of the rig's 0.05 m/s; sampling every 2 µm still
+// resolves the measured curve (5 µm spacing).
+let rig = lf::rig_from_args(#{ speed: 0.5, sample_spacing: 2.0 });
+let data = arg("data", "../shared/data/spt_mean_2.0-2.5mm.csv");
+if !file_exists(data) {
+    throw `calibrate: the measured curve ${data} does not exist (paths are relative to the current folder); give it with --set data=PATH`;
+}
+let measured = read_curve(data);
+let points = arg("points", 81);
+
+// Search ranges: a decade around the papers' values for moduli and strains, the physical range
+// for fractions and coefficients.
+let default_bounds = #{
+    youngs: [100.0e6, 2000.0e6], breakage_strain: [0.001, 0.01], yield_fraction: [0.5, 0.99],
+    weakening: [0.1, 0.9], friction_particles: [0.1, 1.0], friction_plate: [0.1, 1.0],
+    bond_diameter_ratio: [0.3, 1.0], density: [100.0, 1000.0], restitution: [0.1, 1.0]
+};
+let fixed = lf::parameters_from_args();
+let names = arg("parameters", "youngs,breakage_strain").split(",");
+let bounds = names.map(|n| {
+    if !(n in fixed) { throw `calibrate: ${n} is not a parameter of the LF model (${fixed.keys()})`; }
+    let b = default_bounds[n] ?? [fixed[n] / 10.0, fixed[n] * 10.0];
+    [arg(`${n}_min`, b[0]), arg(`${n}_max`, b[1])]
+});
+
+fn with_values(fixed, names, x) {
+    let p = fixed;
+    for k in 0..names.len() { p[names[k]] = x[k]; }
+    p
+}
+
+// A failed simulation scores ten times the distance of a test that carries no force at all: worse
+// than any real curve, yet finite so the swarm goes on.
+let flat = curve([measured.x[0], measured.x[measured.len - 1]], [0.0, 0.0]);
+let penalty = 10.0 * objective::l2(measured, flat, points);
+let score = |r| if "error" in r { penalty } else { objective::l2(measured, r.curve, points) };
+
+let objective_fn = |swarm| {
+    let results = lf::spt_batch(swarm.map(|x| with_values(fixed, names, x)), rig);
+    results.map(score)
+};
+
+let checkpoint = out("pso_checkpoint.json");
+if arg("fresh", false) { remove_file(checkpoint); }
+let clock = timestamp();
+let best = pso::minimize(objective_fn, #{
+    bounds: bounds, particles: arg("particles", 8), iterations: arg("iterations", 8),
+    seed: arg("seed", 1), inertia: arg("inertia", 0.72), cognitive: arg("cognitive", 1.49),
+    social: arg("social", 1.49), checkpoint: checkpoint });
+let wall = clock.elapsed;
+pso::save_history(best, out("convergence"), "LF calibration: best objective per iteration");
+
+// Simulations per second while the swarm ran: all tests over the time spent in the objective
+// (iterations resumed from a checkpoint count with the time they took then).
+let busy = 0.0;
+for s in best.seconds { busy += s; }
+let per_second = best.evaluations.to_float() / busy;
+
+// The calibrated and the paper's parameters, one batch: the fit plot and where the fit deviates.
+let paper = #{ youngs: 502.0e6, breakage_strain: 0.0033 };
+let fitted = with_values(fixed, names, best.x);
+let both = lf::spt_batch([fitted, with_values(fixed, ["youngs", "breakage_strain"], [paper.youngs, paper.breakage_strain])], rig);
+let r = both[0];
+r.curve.save_csv(out("fit_curve.csv"));
+curves::force_displacement_plot(out("fit"), [measured, r.curve, both[1].curve],
+    ["measured (mean 2.0-2.5 mm)", "calibrated", "paper 001 Table 2"], "LF single-particle test: measured vs calibrated");
+
+let windows = [[0.0, 0.1 * mm], [0.1 * mm, 0.2 * mm], [0.2 * mm, 0.3 * mm], [0.3 * mm, 0.4 * mm]];
+let peak = measured.peak();
+let assumed = fixed;
+for n in names { assumed.remove(n); }
+let report = #{
+    fitted: #{}, bounds: #{}, fixed: assumed, paper_001_table_2: paper,
+    objective: best.f, objective_rerun: score.call(r), objective_paper_parameters: score.call(both[1]),
+    objective_definition: `l2 of the force difference at ${points} displacements over the measured curve [N]`,
+    rms_by_window_N: objective::rms_windows(measured, r.curve, windows, 21), windows_m: windows,
+    breakage_force_N: r.breakage_force, breakage_displacement_m: r.breakage_displacement,
+    breakage_force_error: (r.breakage_force - peak.y) / peak.y,
+    breakage_displacement_error: (r.breakage_displacement - peak.x) / peak.x,
+    inertia_number: r.inertia_number, iterations: best.iterations, simulations: best.evaluations,
+    simulations_per_s: per_second, wall_s: wall, rig: rig
+};
+for k in 0..names.len() {
+    report.fitted[names[k]] = best.x[k];
+    report.bounds[names[k]] = bounds[k];
+}
+write_json(out("fitted.json"), report);
+for key in ["fitted", "objective", "objective_rerun", "objective_paper_parameters", "simulations_per_s",
+            "breakage_force_error", "breakage_displacement_error", "rms_by_window_N"] {
+    record(key, report[key]);
+}
+print(`fitted ${report.fitted} (paper 001 Table 2: youngs 502e6, breakage_strain 0.0033)`);
+print(`objective ${best.f} N (re-run ${report.objective_rerun} N; paper's values ${report.objective_paper_parameters} N)`);
+print(`breakage ${r.breakage_force} N at ${r.breakage_displacement / mm} mm (measured ${peak.y} N at ${peak.x / mm} mm)`);
+print(`rms by window [N]: ${report.rms_by_window_N}`);
+print(`${best.evaluations} simulations, ${per_second} per second of objective time`);
