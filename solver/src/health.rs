@@ -39,6 +39,18 @@ pub fn domain(scene: &Scene) -> (DVec3, DVec3) {
     (lo - DVec3::splat(grow), hi + DVec3::splat(grow))
 }
 
+/// The domain of [`domain`], fixed on first use: kept in the scene (until particles or walls are added) so that it stays
+/// the box of the initial scene over many `advance` calls (a rig samples every few hundred steps;
+/// a box recomputed each time would follow an escaping particle).
+pub fn fixed_domain(scene: &mut Scene) -> (DVec3, DVec3) {
+    if let Some(d) = scene.options.domain.or(scene.derived_domain) {
+        return d;
+    }
+    let d = domain(scene);
+    scene.derived_domain = Some(d);
+    d
+}
+
 /// What went wrong with one particle.
 fn trouble(scene: &Scene, i: usize, domain: &(DVec3, DVec3)) -> Option<String> {
     let p = &scene.particles;

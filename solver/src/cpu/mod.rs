@@ -58,7 +58,7 @@ fn advance(scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
     {
         scene.bonds.index_by_particle(scene.particles.len());
     }
-    let domain = health::domain(scene);
+    let domain = health::fixed_domain(scene);
     for _ in 0..steps {
         if neighbours::needs_rebuild(&scene.contacts, &scene.particles, &scene.walls, skin) {
             neighbours::rebuild(&mut scene.contacts, &scene.particles, &scene.walls, skin);

@@ -155,6 +155,15 @@ impl SptRun {
         let top_point = DVec3::new(0.0, 0.0, height + config.initial_gap * agg.diameter);
         let top = base.add_wall(WallShape::Plate { point: top_point, normal: -DVec3::Z, radius: None }, plate_material)?;
         base.walls[top.index()].velocity = DVec3::new(0.0, 0.0, -config.speed);
+        // Fragments leave the plates sideways after the break: the health domain reaches five
+        // diameters out, but not far below the lower plate or above the upper one.
+        if base.options.domain.is_none() {
+            let reach = 5.0 * agg.diameter;
+            base.options.domain = Some((
+                DVec3::new(-reach, -reach, -agg.diameter),
+                DVec3::new(reach, reach, top_point.z + agg.diameter),
+            ));
+        }
         let advice = timestep::advise(&base);
         let dt = config.dt_safety * advice.critical;
         base.options.dt = Some(dt);

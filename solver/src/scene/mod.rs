@@ -37,6 +37,9 @@ pub struct Scene {
     pub steps: u64,
     /// Set after the leap-frog start (the first half kick).
     pub started: bool,
+    /// The health-check domain derived from the scene at its first step (health::fixed_domain);
+    /// cleared when particles or walls are added.
+    pub derived_domain: Option<(DVec3, DVec3)>,
 }
 
 impl Scene {
@@ -81,6 +84,7 @@ impl Scene {
         let density = self.check_material(material)?.density;
         let k = self.particles.push(position, radius, density, material);
         self.contacts.valid = false;
+        self.derived_domain = None;
         Ok(ParticleId(k as u32))
     }
 
@@ -106,6 +110,7 @@ impl Scene {
         };
         self.walls.push(Wall::new(shape, material));
         self.contacts.valid = false;
+        self.derived_domain = None;
         Ok(WallId(self.walls.len() as u32 - 1))
     }
 
