@@ -12,10 +12,12 @@
 // paper-parameter curves), fit_curve.csv, pso_checkpoint.json, and manifest.json. Rerunning with
 // the same --out resumes from the checkpoint (`--set fresh=true` starts again).
 //
-// Cost (2 shared CPU cores): the default, 8 particles × 8 iterations of a 2.28 mm LF test at
-// 0.5 m/s, is 64 tests plus 2 for the fit plot, about 25 s each (longer for stiff members): half
-// an hour. The papers' size, e.g. --set particles=30 --set iterations=30 --set speed=0.05, is
-// about 900 tests of several minutes each: a GPU or a long night.
+// Cost (2 CPU cores): the default, 8 particles × 8 iterations of the 2.28 mm LF test at 0.5 m/s,
+// is 64 tests plus 2 for the fit plot, about 12 CPU-seconds each (stiff members more): some 7
+// minutes on two free cores; 17 minutes were measured on a machine shared with other jobs. The
+// papers' size, e.g. --set particles=20 --set iterations=40 --set speed=0.05
+// --set sample_spacing=1 (a swarm of 20, the usual default for two unknowns, at the rig's
+// quasi-static speed), is 800 tests of about two CPU-minutes each: a GPU, or 13 hours on two cores.
 //
 // Knobs (--set key=value):
 //   data                 measured curve (displacement_m, force_N), relative to the current folder

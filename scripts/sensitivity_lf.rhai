@@ -11,9 +11,9 @@
 // oat_runs.csv (every run; a rerun with the same --out resumes from it), with `morris` > 0 also
 // morris.csv, morris.png / .svg and morris_runs.csv, and manifest.json (the ranking).
 //
-// Cost (2 shared CPU cores): the default, 9 parameters, is 19 tests of the 2.28 mm particle at
-// 0.5 m/s in one batch, about 25 s each: some 5 minutes (×10 on Young's modulus or ÷10 on the
-// density shortens the time step and costs about three times more). Morris adds
+// Cost (2 CPU cores): the default, 9 parameters, is 19 tests of the 2.28 mm particle at 0.5 m/s
+// in one batch, 12 CPU-seconds each on average (×10 on Young's modulus or ÷10 on the density
+// shortens the time step and costs about three times more): 3 minutes were measured. Morris adds
 // morris × (parameters + 1) tests.
 //
 // Knobs (--set key=value):
@@ -24,6 +24,7 @@
 //                   [value / f, value × f] on a log scale, 2), seed
 //   diameter, primary_diameter, max_displacement [mm], speed [m/s], sample_spacing [µm],
 //   dt_safety, stop_fraction, agglomerate_seed     the test (lf::rig_from_args)
+//   batch           tests per batch (0: all at once)
 // A test-sized run: --set diameter=0.8 --set max_displacement=0.05 --set parameters=youngs,density
 
 import "lf" as lf;
@@ -43,13 +44,17 @@ let valid = #{ weakening: [0.0, 1.0], restitution: [0.1, 1.0], bond_diameter_rat
 let runner = |batch| lf::spt_batch(batch, rig);
 
 let clock = timestamp();
+// All tests in one batch by default: every core busy until the slowest test ends.
+let batch = arg("batch", 0);
+let batch = if batch > 0 { batch } else { () };
 let oat = sensitivity::one_at_a_time(base, names, runner, #{
     factor: factor, bounds: valid, file: out("oat_runs.csv"), table: out("sensitivity.csv"),
-    plot: out("sensitivity") });
+    plot: out("sensitivity"), batch: batch });
 let oat_wall = clock.elapsed;
 record("ranking", oat.ranking.map(|e| #{ parameter: e.parameter, score: e.score, effects: e.effects }));
 record("oat_runs", oat.runs.len());
-print(`one-at-a-time x${factor} and /${factor}: ${oat.runs.len()} tests in ${oat_wall} s ` +
+let shown = if factor == factor.floor() { factor.to_int() } else { factor };
+print(`one-at-a-time x${shown} and /${shown}: ${oat.runs.len()} tests in ${oat_wall} s ` +
       `(${oat.runs.len().to_float() / oat_wall} per second)`);
 for e in oat.ranking {
     print(`${e.rank}. ${e.parameter}: largest relative change ${e.score} ${e.effects}`);
@@ -68,7 +73,7 @@ if trajectories > 0 {
     let m = sensitivity::morris(ranges, runner, #{
         trajectories: trajectories, levels: arg("morris_levels", 4), seed: arg("seed", 1),
         log: names, base: base, file: out("morris_runs.csv"), table: out("morris.csv"),
-        plot: out("morris") });
+        plot: out("morris"), batch: batch });
     record("morris_ranking", m.ranking.map(|e| #{ parameter: e.parameter, score: e.score,
                                                    mu_star: e.mu_star, sigma: e.sigma }));
     for e in m.ranking {

@@ -146,7 +146,8 @@ private fn move_swarm(o, s) {
             let vmax = o.max_velocity * span(b);
             let v = o.inertia * s.v[i][d] + o.cognitive * r1 * (s.best_x[i][d] - x)
                     + o.social * r2 * (s.g[d] - x);
-            let moved = reflect(x + v.max(-vmax).min(vmax), v.max(-vmax).min(vmax), b);
+            v = v.max(-vmax).min(vmax);
+            let moved = reflect(x + v, v, b);
             s.x[i][d] = moved[0];
             s.v[i][d] = moved[1];
         }

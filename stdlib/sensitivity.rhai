@@ -121,7 +121,7 @@ private fn oat_plot(stem, ranking, measures, factor) {
 // name → [low, high] that varied values are clamped to, e.g. a friction coefficient), file (CSV of
 // the runs, resumable), batch (runs per runner call; default all at once), table (CSV of the
 // ranking), plot (path stem of a bar plot, .png and .svg). Returns #{ ranking, runs }: ranking
-// holds #{ rank, parameter, score, value_up, value_down, effects: #{ measure: [up, down] } }.
+// holds #{ rank, parameter, score, failed, value_up, value_down, effects: #{ measure: [up, down] } }.
 fn one_at_a_time(base, names, runner, opts) {
     check_keys(opts, ["factor", "measures", "bounds", "file", "batch", "table", "plot"],
                "sensitivity::one_at_a_time");
@@ -282,7 +282,7 @@ private fn morris_plot(stem, ranking, measures) {
 // parameters come from `base`. Options: trajectories (10), levels (4, even), seed (1), log (names
 // sampled on a log scale), base (fixed parameters), measures, file, batch (default all at once),
 // table, plot as for one_at_a_time. Costs trajectories × (parameters + 1) runs. Returns
-// #{ ranking, runs }: ranking holds #{ rank, parameter, score, mu_star, mu, sigma,
+// #{ ranking, runs }: ranking holds #{ rank, parameter, score, failed, mu_star, mu, sigma,
 // relative_mu_star } (maps by measure; score = the largest relative μ*, μ* over the mean |measure|
 // of all runs).
 fn morris(bounds, runner, opts) {

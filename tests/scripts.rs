@@ -29,6 +29,18 @@ fn small_settings(name: &str) -> Option<&'static [&'static str]> {
             "settle_time=0.001",
             "frame_every=0.01",
         ]),
+        // Run at this size by tests/calibration.rs.
+        "calibrate.rhai" => Some(&[
+            "diameter=0.8",
+            "max_displacement=0.06",
+            "particles=3",
+            "iterations=2",
+        ]),
+        "sensitivity_lf.rhai" => Some(&[
+            "diameter=0.8",
+            "max_displacement=0.05",
+            "parameters=youngs,density",
+        ]),
         _ => None,
     }
 }

@@ -49,3 +49,12 @@ fn spt_results_are_consistent_and_quasi_static() {
     let change = (r[1].breakage_force - r[0].breakage_force).abs() / r[0].breakage_force;
     assert!(change < 0.05, "halving the speed moved the breakage force by {:.1} %", 100.0 * change);
 }
+
+#[test]
+fn a_run_samples_the_same_alone_and_in_a_batch() {
+    // Each run keeps its own sampling schedule: a companion with another plate speed (hence
+    // another sample interval) must not change a single sample of it.
+    let alone = run(&[0.4]);
+    let batched = run(&[0.4, 0.3]);
+    assert_eq!(alone[0].samples, batched[0].samples);
+}

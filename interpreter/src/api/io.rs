@@ -107,8 +107,8 @@ pub mod functions {
     /// Numbers are parsed exactly (floats stay floats, integers integers).
     #[rhai_fn(return_raw)]
     pub fn read_json(ctx: NativeCallContext, path: &str) -> ScriptResult<Dynamic> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| script_error(format!("read_json: {path}: {e}")))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| script_error(format!("read_json: {path}: {e}")))?;
         // The engine's own JSON reader parses numbers with the correctly rounded float parser and
         // accepts an object only: wrapping the file in one admits every JSON value.
         let wrapped = format!("{{\"value\": {text}\n}}");

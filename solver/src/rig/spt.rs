@@ -122,6 +122,9 @@ pub struct SptRun {
     pub samples: Vec<SptSample>,
     /// Steps between samples.
     pub sample_steps: u64,
+    /// Steps advanced since the last sample: each run samples on its own schedule, so its curve
+    /// does not depend on the runs it is batched with.
+    since_sample: u64,
     diameter: f64,
     primary_diameter: f64,
     density: f64,
@@ -179,6 +182,7 @@ impl SptRun {
             bottom,
             samples: Vec::new(),
             sample_steps,
+            since_sample: 0,
             diameter: agg.diameter,
             primary_diameter,
             density,
@@ -315,13 +319,21 @@ pub fn run_batch(
         if active.is_empty() {
             return status;
         }
-        let steps = active.iter().map(|&k| runs[k].sample_steps).min().unwrap_or(1);
+        // Advance to the next sample of whichever run is due first.
+        let steps = active.iter().map(|&k| runs[k].sample_steps - runs[k].since_sample).min().unwrap_or(1);
         let mut scenes: Vec<Scene> = active.iter().map(|&k| std::mem::take(&mut runs[k].scene)).collect();
         let results = advance(&mut scenes, steps);
         for ((&k, scene), res) in active.iter().zip(scenes).zip(results) {
-            runs[k].scene = scene;
+            let run = &mut runs[k];
+            run.scene = scene;
             match res {
-                Ok(()) => runs[k].sample(),
+                Ok(()) => {
+                    run.since_sample += steps;
+                    if run.since_sample >= run.sample_steps {
+                        run.since_sample = 0;
+                        run.sample();
+                    }
+                }
                 Err(e) => status[k] = Err(e),
             }
         }
