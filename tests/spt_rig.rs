@@ -9,17 +9,26 @@ use dembpm_solver::rig::spt::{run_batch, SptConfig, SptResult, SptRun};
 use dembpm_solver::scene::Scene;
 
 fn run(speeds: &[f64]) -> Vec<SptResult> {
-    let agg = generate_lf(&LfParams { diameter: 1.0e-3, ..Default::default() }).unwrap();
+    let agg = generate_lf(&LfParams {
+        diameter: 1.0e-3,
+        ..Default::default()
+    })
+    .unwrap();
     let cpu = CpuBackend::new(None).unwrap();
     let mut runs: Vec<SptRun> = speeds
         .iter()
         .map(|&speed| {
             let (scene, materials, steel) = PaperParameters::of(PaperModel::Lf228).scene(1).unwrap();
-            let config = SptConfig { speed, max_displacement: 0.2e-3, ..Default::default() };
+            let config = SptConfig {
+                speed,
+                max_displacement: 0.2e-3,
+                ..Default::default()
+            };
             SptRun::new(scene, &agg, &materials, steel, config).unwrap()
         })
         .collect();
-    let mut advance = |scenes: &mut [Scene], steps: u64| scenes.iter_mut().map(|s| cpu.advance(s, steps)).collect();
+    let mut advance =
+        |scenes: &mut [Scene], steps: u64| scenes.iter_mut().map(|s| cpu.advance(s, steps)).collect();
     for status in run_batch(&mut runs, &mut advance, &mut |_, _| {}) {
         status.unwrap();
     }
@@ -38,7 +47,10 @@ fn spt_results_are_consistent_and_quasi_static() {
         let first = res.first_break_displacement.expect("a bond broke");
         assert!(first <= res.breakage_displacement + 1e-12);
         // The breakage force is a sampled force, the largest up to the breakage displacement.
-        let upto: Vec<_> = s.iter().filter(|x| x.displacement <= res.breakage_displacement).collect();
+        let upto: Vec<_> = s
+            .iter()
+            .filter(|x| x.displacement <= res.breakage_displacement)
+            .collect();
         let max = upto.iter().map(|x| x.force).fold(0.0, f64::max);
         assert_eq!(res.breakage_force, max);
         // Energy: ∫F dx by trapezoids, bounded by the force envelope.
@@ -47,7 +59,11 @@ fn spt_results_are_consistent_and_quasi_static() {
         assert!(res.inertia_number < 1e-3, "inertia number {}", res.inertia_number);
     }
     let change = (r[1].breakage_force - r[0].breakage_force).abs() / r[0].breakage_force;
-    assert!(change < 0.05, "halving the speed moved the breakage force by {:.1} %", 100.0 * change);
+    assert!(
+        change < 0.05,
+        "halving the speed moved the breakage force by {:.1} %",
+        100.0 * change
+    );
 }
 
 #[test]

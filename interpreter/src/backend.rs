@@ -50,7 +50,10 @@ pub fn advance_each(
 ) -> Vec<Result<(), SolverError>> {
     let mut results: Vec<Result<(), SolverError>> = scenes.iter().map(Scene::validate).collect();
     let runnable: Vec<usize> = (0..scenes.len()).filter(|&k| results[k].is_ok()).collect();
-    let domains: Vec<_> = runnable.iter().map(|&k| health::fixed_domain(&mut scenes[k])).collect();
+    let domains: Vec<_> = runnable
+        .iter()
+        .map(|&k| health::fixed_domain(&mut scenes[k]))
+        .collect();
     let mut batch: Vec<Scene> = runnable.iter().map(|&k| std::mem::take(&mut scenes[k])).collect();
     let outcome = backend.advance_batch(&mut batch, steps);
     for ((&k, scene), domain) in runnable.iter().zip(batch).zip(&domains) {

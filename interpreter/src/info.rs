@@ -11,7 +11,11 @@ pub fn run() -> Result<(), String> {
         println!("  gpu: no adapter found (install a Vulkan driver; `--backend gpu` will fail)");
     }
     for a in &adapters {
-        let note = if a.software { " (software: correct but slow; `auto` uses the cpu)" } else { "" };
+        let note = if a.software {
+            " (software: correct but slow; `auto` uses the cpu)"
+        } else {
+            ""
+        };
         println!("  gpu: {a}{note}");
     }
     Ok(())

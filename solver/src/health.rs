@@ -22,8 +22,16 @@ pub fn domain(scene: &Scene) -> (DVec3, DVec3) {
     for w in &scene.walls {
         let pts = match w.shape {
             WallShape::Plate { point, .. } => vec![point],
-            WallShape::Cylinder { base, axis, radius, height } => {
-                vec![base - DVec3::splat(radius), base + axis * height + DVec3::splat(radius)]
+            WallShape::Cylinder {
+                base,
+                axis,
+                radius,
+                height,
+            } => {
+                vec![
+                    base - DVec3::splat(radius),
+                    base + axis * height + DVec3::splat(radius),
+                ]
             }
         };
         for q in pts {
@@ -56,7 +64,9 @@ fn trouble(scene: &Scene, i: usize, domain: &(DVec3, DVec3)) -> Option<String> {
     let p = &scene.particles;
     let (x, v) = (p.position[i], p.velocity[i]);
     if !x.is_finite() || !v.is_finite() || !p.angular_velocity[i].is_finite() {
-        return Some(format!("particle {i} has a non-finite position or velocity (NaN)"));
+        return Some(format!(
+            "particle {i} has a non-finite position or velocity (NaN)"
+        ));
     }
     let m = &scene.materials[p.material[i].index()];
     // A grain faster than a tenth of its material's elastic wave speed √(E/ρ) implies strains far
@@ -70,7 +80,10 @@ fn trouble(scene: &Scene, i: usize, domain: &(DVec3, DVec3)) -> Option<String> {
         ));
     }
     if x.cmplt(domain.0).any() || x.cmpgt(domain.1).any() {
-        return Some(format!("particle {i} left the domain at ({:.4e}, {:.4e}, {:.4e}) m", x.x, x.y, x.z));
+        return Some(format!(
+            "particle {i} left the domain at ({:.4e}, {:.4e}, {:.4e}) m",
+            x.x, x.y, x.z
+        ));
     }
     None
 }
@@ -95,7 +108,9 @@ fn wall_trouble(scene: &Scene) -> Option<String> {
         .walls
         .iter()
         .position(|w| !(w.displacement.is_finite() && w.velocity.is_finite() && w.force.is_finite()))?;
-    Some(format!("wall {k} has a non-finite position, velocity or force (NaN)"))
+    Some(format!(
+        "wall {k} has a non-finite position, velocity or force (NaN)"
+    ))
 }
 
 pub fn check(scene: &Scene, domain: &(DVec3, DVec3)) -> Result<(), SolverError> {
@@ -135,5 +150,10 @@ pub fn check(scene: &Scene, domain: &(DVec3, DVec3)) -> Result<(), SolverError> 
             100.0 * overlap
         )
     };
-    Err(SolverError::BlowUp { step: scene.steps, time: scene.time, what, cause })
+    Err(SolverError::BlowUp {
+        step: scene.steps,
+        time: scene.time,
+        what,
+        cause,
+    })
 }

@@ -16,11 +16,22 @@ fn bonded_lattice(args: &BenchArgs, n: usize) -> Result<Scene, String> {
     if let Some(skin) = args.skin {
         s.options.skin = Some(skin);
     }
-    s.add_wall(WallShape::Plate { point: DVec3::ZERO, normal: DVec3::Z, radius: None }, m)
-        .map_err(|e| e.to_string())?;
+    s.add_wall(
+        WallShape::Plate {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+            radius: None,
+        },
+        m,
+    )
+    .map_err(|e| e.to_string())?;
     let top = s
         .add_wall(
-            WallShape::Plate { point: DVec3::new(0.0, 0.0, n as f64 * SPACING), normal: -DVec3::Z, radius: None },
+            WallShape::Plate {
+                point: DVec3::new(0.0, 0.0, n as f64 * SPACING),
+                normal: -DVec3::Z,
+                radius: None,
+            },
             m,
         )
         .map_err(|e| e.to_string())?;
@@ -31,7 +42,10 @@ fn bonded_lattice(args: &BenchArgs, n: usize) -> Result<Scene, String> {
     let model = s.add_bond_model(BondModel {
         youngs,
         poisson: 0.0,
-        law: BondLaw::Elastic { tensile_strength: 1e12, shear_strength: 1e12 },
+        law: BondLaw::Elastic {
+            tensile_strength: 1e12,
+            shear_strength: 1e12,
+        },
         damping: 0.0,
     });
     for x in lattice::lattice_points(n) {
@@ -42,7 +56,11 @@ fn bonded_lattice(args: &BenchArgs, n: usize) -> Result<Scene, String> {
         for j in 0..n {
             for i in 0..n {
                 let here = id(i, j, k);
-                let neighbours = [(i + 1 < n, id(i + 1, j, k)), (j + 1 < n, id(i, j + 1, k)), (k + 1 < n, id(i, j, k + 1))];
+                let neighbours = [
+                    (i + 1 < n, id(i + 1, j, k)),
+                    (j + 1 < n, id(i, j + 1, k)),
+                    (k + 1 < n, id(i, j, k + 1)),
+                ];
                 for (ok, other) in neighbours {
                     if ok {
                         s.add_bond(here, other, d_b, model).map_err(|e| e.to_string())?;

@@ -34,7 +34,12 @@ fn settled_scene(args: &BenchArgs, n: usize, cpu: &CpuBackend) -> Result<Scene, 
             s.options.local_damping = 0.3;
             cpu.advance(&mut s, SETTLE_STEPS).map_err(|e| e.to_string())?;
             s.options.local_damping = 0.0;
-            for v in s.particles.velocity.iter_mut().chain(s.particles.angular_velocity.iter_mut()) {
+            for v in s
+                .particles
+                .velocity
+                .iter_mut()
+                .chain(s.particles.angular_velocity.iter_mut())
+            {
                 *v = DVec3::ZERO;
             }
             // Start the timed runs like the peers: from rest, without tangential history.

@@ -16,7 +16,8 @@ pub const SKIN: f64 = 2.0e-4;
 pub fn base_scene() -> (Scene, MaterialId) {
     let mut s = Scene::new();
     let m = s.add_material(Material::new("grain", 2500.0, 1.0e8, 0.3).expect("valid material"));
-    s.set_interaction(m, m, Interaction::new(0.5, 0.5, 0.0).expect("valid")).expect("material exists");
+    s.set_interaction(m, m, Interaction::new(0.5, 0.5, 0.0).expect("valid"))
+        .expect("material exists");
     s.options.gravity = DVec3::new(0.0, 0.0, -9.81);
     s.options.dt = Some(DT);
     s.options.skin = Some(SKIN);
@@ -34,7 +35,15 @@ pub fn add_box(s: &mut Scene, m: MaterialId, n: usize) {
         (DVec3::ZERO, DVec3::Z),
     ];
     for (point, normal) in planes {
-        s.add_wall(WallShape::Plate { point, normal, radius: None }, m).expect("valid plane");
+        s.add_wall(
+            WallShape::Plate {
+                point,
+                normal,
+                radius: None,
+            },
+            m,
+        )
+        .expect("valid plane");
     }
 }
 
@@ -72,7 +81,13 @@ pub fn read_packing(path: &Path) -> Result<Vec<(DVec3, f64)>, String> {
         let v: Result<Vec<f64>, _> = line.split_whitespace().map(str::parse::<f64>).collect();
         match v {
             Ok(v) if v.len() >= 4 => out.push((DVec3::new(v[0], v[1], v[2]), v[3])),
-            _ => return Err(format!("{}:{}: expected `x y z r`, got `{line}`", path.display(), k + 1)),
+            _ => {
+                return Err(format!(
+                    "{}:{}: expected `x y z r`, got `{line}`",
+                    path.display(),
+                    k + 1
+                ))
+            }
         }
     }
     Ok(out)

@@ -80,7 +80,11 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             let figures: Figures = match case.as_str() {
                 "contacts" | "box-hertz" => contacts::run(args, n)?,
                 "bonds" | "bonded-lattice" => bonds::run(args, n)?,
-                other => return Err(format!("unknown bench case `{other}` (known: contacts, bonds, spt, spt-lf, batch)")),
+                other => {
+                    return Err(format!(
+                        "unknown bench case `{other}` (known: contacts, bonds, spt, spt-lf, batch)"
+                    ))
+                }
             };
             figures.print(args.json);
         }

@@ -58,7 +58,11 @@ impl Figures {
 pub fn summary(mut t: Vec<f64>) -> (f64, f64, f64) {
     t.sort_by(|a, b| a.total_cmp(b));
     let n = t.len();
-    let med = if n % 2 == 1 { t[n / 2] } else { 0.5 * (t[n / 2 - 1] + t[n / 2]) };
+    let med = if n % 2 == 1 {
+        t[n / 2]
+    } else {
+        0.5 * (t[n / 2 - 1] + t[n / 2])
+    };
     (med, t[0], t[n - 1])
 }
 
@@ -66,7 +70,14 @@ pub fn summary(mut t: Vec<f64>) -> (f64, f64, f64) {
 pub fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| "unknown cpu".into());
-    format!("{cpu}, {} cores", std::thread::available_parallelism().map_or(1, |n| n.get()))
+    format!(
+        "{cpu}, {} cores",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    )
 }

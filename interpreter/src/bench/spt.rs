@@ -15,12 +15,21 @@ use std::time::Instant;
 fn build(model: PaperModel, seed: u64) -> Result<SptRun, String> {
     let err = |e: SolverError| e.to_string();
     let agg = match model {
-        PaperModel::Lf228 => generate_lf(&LfParams { seed, ..Default::default() }),
-        _ => generate_hf(&HfParams { seed, ..Default::default() }),
+        PaperModel::Lf228 => generate_lf(&LfParams {
+            seed,
+            ..Default::default()
+        }),
+        _ => generate_hf(&HfParams {
+            seed,
+            ..Default::default()
+        }),
     }
     .map_err(|e| e.to_string())?;
     let (scene, materials, steel) = PaperParameters::of(model).scene(seed).map_err(err)?;
-    let config = SptConfig { stop_fraction: None, ..Default::default() };
+    let config = SptConfig {
+        stop_fraction: None,
+        ..Default::default()
+    };
     SptRun::new(scene, &agg, &materials, steel, config).map_err(err)
 }
 
@@ -83,7 +92,9 @@ pub fn run_batch_case(args: &BenchArgs, k: usize) -> Result<Figures, String> {
     let mut steps = 0;
     let mut np = 0;
     for _ in 0..args.repeats.max(1) {
-        let mut runs = (0..k).map(|i| build(PaperModel::Lf228, 1 + i as u64)).collect::<Result<Vec<_>, _>>()?;
+        let mut runs = (0..k)
+            .map(|i| build(PaperModel::Lf228, 1 + i as u64))
+            .collect::<Result<Vec<_>, _>>()?;
         let t0 = Instant::now();
         run_cpu(&mut runs, &cpu)?;
         walls.push(t0.elapsed().as_secs_f64());

@@ -71,7 +71,15 @@ trait SignumOrZero {
 impl SignumOrZero for DVec3 {
     /// Component-wise sign with sign(0) = 0, as Cundall's local damping needs.
     fn signum_or_zero(&self) -> Self {
-        let s = |a: f64| if a > 0.0 { 1.0 } else if a < 0.0 { -1.0 } else { 0.0 };
+        let s = |a: f64| {
+            if a > 0.0 {
+                1.0
+            } else if a < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
+        };
         DVec3::new(s(self.x), s(self.y), s(self.z))
     }
 }

@@ -9,10 +9,17 @@ use rayon::prelude::*;
 /// Where the sphere touches the wall, if it does.
 pub fn touch(wall: &Wall, x: DVec3, r: f64) -> Option<WallTouch> {
     let t = match wall.shape {
-        WallShape::Plate { point, normal, radius } => wall_contact::plate(point, normal, radius, x, r),
-        WallShape::Cylinder { base, axis, radius, height } => {
-            wall_contact::cylinder(base, axis, radius, height, x, r)
-        }
+        WallShape::Plate {
+            point,
+            normal,
+            radius,
+        } => wall_contact::plate(point, normal, radius, x, r),
+        WallShape::Cylinder {
+            base,
+            axis,
+            radius,
+            height,
+        } => wall_contact::cylinder(base, axis, radius, height, x, r),
     }?;
     (t.overlap > 0.0).then_some(t)
 }
@@ -50,7 +57,15 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
                 overlap: t.overlap,
                 arm_i: arm,
                 arm_j: 0.0,
-                v_rel: contact_velocity(p.velocity[i], p.angular_velocity[i], arm, wall.velocity, DVec3::ZERO, 0.0, t.n),
+                v_rel: contact_velocity(
+                    p.velocity[i],
+                    p.angular_velocity[i],
+                    arm,
+                    wall.velocity,
+                    DVec3::ZERO,
+                    0.0,
+                    t.n,
+                ),
                 omega_rel: p.angular_velocity[i],
                 r_star: p.radius[i],
                 m_star: p.mass[i],

@@ -53,7 +53,11 @@ pub fn bond_microcracking(
     let draw = |cracks: u32| uniform(stream.seed, stream.bond, stream.events.wrapping_add(cracks));
 
     let sigma = c.youngs * (t.strain - plastic_strain);
-    let limit = if sigma >= 0.0 { limits.yield_stress } else { limits.compression_ratio * limits.yield_stress };
+    let limit = if sigma >= 0.0 {
+        limits.yield_stress
+    } else {
+        limits.compression_ratio * limits.yield_stress
+    };
     if sigma.abs() > limit {
         let sigma_new = sigma * limits.weakening * draw(cracks);
         plastic_strain = t.strain - sigma_new / c.youngs;

@@ -37,14 +37,28 @@ pub struct ContactOutput {
 
 /// Relative velocity at the contact point, j minus i (physics.md §2), with lever arms r' = r − δ/2.
 #[inline(always)]
-pub fn contact_velocity(v_i: DVec3, w_i: DVec3, arm_i: f64, v_j: DVec3, w_j: DVec3, arm_j: f64, n: DVec3) -> DVec3 {
+pub fn contact_velocity(
+    v_i: DVec3,
+    w_i: DVec3,
+    arm_i: f64,
+    v_j: DVec3,
+    w_j: DVec3,
+    arm_j: f64,
+    n: DVec3,
+) -> DVec3 {
     (v_j + w_j.cross(-arm_j * n)) - (v_i + w_i.cross(arm_i * n))
 }
 
 /// Forces of one step of a touching contact; `xi` is the tangential spring of the last step.
 // Inlined into the contact loops: the input and output structs then stay in registers.
 #[inline(always)]
-pub fn hertz_mindlin(c: &PairConstants, inp: &ContactInput, xi: DVec3, dt: f64, attractive: bool) -> ContactOutput {
+pub fn hertz_mindlin(
+    c: &PairConstants,
+    inp: &ContactInput,
+    xi: DVec3,
+    dt: f64,
+    attractive: bool,
+) -> ContactOutput {
     let n = inp.n;
     let delta = inp.overlap;
     let a = (inp.r_star * delta).sqrt();
@@ -77,7 +91,11 @@ pub fn hertz_mindlin(c: &PairConstants, inp: &ContactInput, xi: DVec3, dt: f64, 
     let limit = c.mu_s * f_n_plus;
     let f_t_len2 = f_t.length_squared();
     if f_t_len2 > limit * limit {
-        f_t = if f_t_len2 > 0.0 { f_t * (limit / f_t_len2.sqrt()) } else { DVec3::ZERO };
+        f_t = if f_t_len2 > 0.0 {
+            f_t * (limit / f_t_len2.sqrt())
+        } else {
+            DVec3::ZERO
+        };
         xi_t = if s_t > 0.0 { -f_t / s_t } else { DVec3::ZERO };
     }
 
@@ -116,7 +134,14 @@ mod tests {
     use super::*;
 
     fn constants() -> PairConstants {
-        PairConstants { e_star: 1e9, g_star: 4e8, beta: -0.2, mu_s: 0.5, mu_r: 0.0, tangential_ratio: (4.0f64 * 4e8 / 1e9).sqrt() }
+        PairConstants {
+            e_star: 1e9,
+            g_star: 4e8,
+            beta: -0.2,
+            mu_s: 0.5,
+            mu_r: 0.0,
+            tangential_ratio: (4.0f64 * 4e8 / 1e9).sqrt(),
+        }
     }
 
     fn input(overlap: f64, v_rel: DVec3) -> ContactInput {
@@ -146,9 +171,21 @@ mod tests {
     #[test]
     fn no_attraction_when_separating_fast() {
         let c = constants();
-        let out = hertz_mindlin(&c, &input(1e-9, DVec3::new(10.0, 0.0, 0.0)), DVec3::ZERO, 1e-7, false);
+        let out = hertz_mindlin(
+            &c,
+            &input(1e-9, DVec3::new(10.0, 0.0, 0.0)),
+            DVec3::ZERO,
+            1e-7,
+            false,
+        );
         assert_eq!(out.force_on_j, DVec3::ZERO);
-        let out = hertz_mindlin(&c, &input(1e-9, DVec3::new(10.0, 0.0, 0.0)), DVec3::ZERO, 1e-7, true);
+        let out = hertz_mindlin(
+            &c,
+            &input(1e-9, DVec3::new(10.0, 0.0, 0.0)),
+            DVec3::ZERO,
+            1e-7,
+            true,
+        );
         assert!(out.force_on_j.x < 0.0);
     }
 
@@ -156,7 +193,13 @@ mod tests {
     fn sliding_force_is_capped_by_coulomb() {
         let c = constants();
         let d = 1e-6;
-        let out = hertz_mindlin(&c, &input(d, DVec3::new(0.0, 5.0, 0.0)), DVec3::new(0.0, 1e-3, 0.0), 1e-7, false);
+        let out = hertz_mindlin(
+            &c,
+            &input(d, DVec3::new(0.0, 5.0, 0.0)),
+            DVec3::new(0.0, 1e-3, 0.0),
+            1e-7,
+            false,
+        );
         let f_n = out.force_on_j.x;
         let f_t = out.force_on_j.y;
         assert!((f_t.abs() - c.mu_s * f_n).abs() < 1e-9 * f_n);

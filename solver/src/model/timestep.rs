@@ -34,10 +34,19 @@ pub fn advise(scene: &Scene) -> DtReport {
     let mut rayleigh = f64::INFINITY;
     let mut hertz = f64::INFINITY;
     let v_max = p.velocity.iter().map(|v| v.length()).fold(0.0, f64::max)
-        + scene.walls.iter().map(|w| w.velocity.length()).fold(0.0, f64::max);
+        + scene
+            .walls
+            .iter()
+            .map(|w| w.velocity.length())
+            .fold(0.0, f64::max);
     for i in 0..p.len() {
         let m = &mats[p.material[i].index()];
-        rayleigh = rayleigh.min(rayleigh_time(p.radius[i], m.density, m.shear_modulus(), m.poisson));
+        rayleigh = rayleigh.min(rayleigh_time(
+            p.radius[i],
+            m.density,
+            m.shear_modulus(),
+            m.poisson,
+        ));
         if v_max > 0.0 {
             // Worst case: two such spheres meeting at twice the largest speed.
             let e_star = 1.0 / (2.0 * m.normal_compliance());
@@ -55,10 +64,11 @@ pub fn advise(scene: &Scene) -> DtReport {
         bond = bond.min(2.0 * (m_min / k_n).sqrt());
     }
     let terms = [("rayleigh", rayleigh), ("bond", bond), ("hertz", hertz)];
-    let (limiting, critical) = terms
-        .iter()
-        .cloned()
-        .fold(("rayleigh", f64::INFINITY), |acc, t| if t.1 < acc.1 { t } else { acc });
+    let (limiting, critical) =
+        terms.iter().cloned().fold(
+            ("rayleigh", f64::INFINITY),
+            |acc, t| if t.1 < acc.1 { t } else { acc },
+        );
     DtReport {
         rayleigh,
         bond: bond.is_finite().then_some(bond),

@@ -27,7 +27,11 @@ pub fn plate(point: DVec3, normal: DVec3, radius: Option<f64>, x: DVec3, r: f64)
             return None;
         }
     }
-    Some(WallTouch { n: -normal, overlap: r - s, point: foot })
+    Some(WallTouch {
+        n: -normal,
+        overlap: r - s,
+        point: foot,
+    })
 }
 
 /// Sphere against the inner surface of a cylinder. `None` outside the height or on the axis.
@@ -43,7 +47,11 @@ pub fn cylinder(base: DVec3, axis: DVec3, radius: f64, height: f64, x: DVec3, r:
         return None;
     }
     let n = radial / d;
-    Some(WallTouch { n, overlap: r - (radius - d), point: base + h * axis + radius * n })
+    Some(WallTouch {
+        n,
+        overlap: r - (radius - d),
+        point: base + h * axis + radius * n,
+    })
 }
 
 #[cfg(test)]

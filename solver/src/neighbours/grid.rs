@@ -39,7 +39,13 @@ impl CellGrid {
         let d = (extent / cell).floor() + DVec3::ONE;
         let dims = [d.x as i64, d.y as i64, d.z as i64];
         let ncell = (dims[0] * dims[1] * dims[2]) as usize;
-        let mut grid = CellGrid { origin: lo, cell, dims, start: vec![0; ncell + 1], sorted: vec![0; x.len()] };
+        let mut grid = CellGrid {
+            origin: lo,
+            cell,
+            dims,
+            start: vec![0; ncell + 1],
+            sorted: vec![0; x.len()],
+        };
         let keys: Vec<usize> = x.iter().map(|p| grid.key(grid.coords(*p))).collect();
         for &k in &keys {
             grid.start[k + 1] += 1;

@@ -14,7 +14,10 @@ use rayon::prelude::*;
 
 /// True if the lists no longer cover every contact that can form within the next step.
 pub fn needs_rebuild(contacts: &Contacts, particles: &Particles, walls: &[Wall], skin: f64) -> bool {
-    if !contacts.valid || contacts.built_at.len() != particles.len() || contacts.walls_built_at.len() != walls.len() {
+    if !contacts.valid
+        || contacts.built_at.len() != particles.len()
+        || contacts.walls_built_at.len() != walls.len()
+    {
         return true;
     }
     let moved = particles
@@ -79,7 +82,10 @@ fn build_pairs(particles: &Particles, skin: f64) -> PairList {
             found
         })
         .collect();
-    let mut list = PairList { offsets: Vec::with_capacity(n + 1), ..Default::default() };
+    let mut list = PairList {
+        offsets: Vec::with_capacity(n + 1),
+        ..Default::default()
+    };
     let total: usize = per_particle.iter().map(Vec::len).sum();
     list.i.reserve(total);
     list.j.reserve(total);
@@ -149,7 +155,10 @@ fn index_reverse(list: &mut PairList, n: usize) {
 /// Particle–wall candidates: the wall is within the skin of the sphere's surface.
 fn build_wall_list(particles: &Particles, walls: &[Wall], skin: f64) -> WallList {
     let n = particles.len();
-    let mut list = WallList { offsets: Vec::with_capacity(n + 1), ..Default::default() };
+    let mut list = WallList {
+        offsets: Vec::with_capacity(n + 1),
+        ..Default::default()
+    };
     list.offsets.push(0);
     for i in 0..n {
         let (x, r) = (particles.position[i], particles.radius[i]);
@@ -173,12 +182,17 @@ fn build_wall_list(particles: &Particles, walls: &[Wall], skin: f64) -> WallList
 /// Whether a sphere of radius `reach` around `x` reaches the wall.
 fn wall_within(wall: &Wall, x: DVec3, reach: f64) -> bool {
     let touch = match wall.shape {
-        WallShape::Plate { point, normal, radius } => {
-            wall_contact::plate(point, normal, radius.map(|r| r + reach), x, reach)
-        }
-        WallShape::Cylinder { base, axis, radius, height } => {
-            wall_contact::cylinder(base - reach * axis, axis, radius, height + 2.0 * reach, x, reach)
-        }
+        WallShape::Plate {
+            point,
+            normal,
+            radius,
+        } => wall_contact::plate(point, normal, radius.map(|r| r + reach), x, reach),
+        WallShape::Cylinder {
+            base,
+            axis,
+            radius,
+            height,
+        } => wall_contact::cylinder(base - reach * axis, axis, radius, height + 2.0 * reach, x, reach),
     };
     touch.is_some_and(|t| t.overlap > 0.0)
 }

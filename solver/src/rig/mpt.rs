@@ -85,7 +85,11 @@ pub struct MptSample {
 fn place_centres(count: usize, rb: f64, rc: f64, gap: f64, seed: u64) -> Result<Vec<DVec3>, SolverError> {
     let reach = rc - rb;
     if reach <= 0.0 {
-        return Err(SolverError::invalid("cylinder_diameter", 2.0 * rc, "must exceed the agglomerate diameter"));
+        return Err(SolverError::invalid(
+            "cylinder_diameter",
+            2.0 * rc,
+            "must exceed the agglomerate diameter",
+        ));
     }
     let min_d = 2.0 * rb * (1.0 + gap);
     let mut rng = crate::agglomerate::Rng::new(seed);
@@ -98,7 +102,10 @@ fn place_centres(count: usize, rb: f64, rc: f64, gap: f64, seed: u64) -> Result<
             let (u, v) = (rng.next_f64(), rng.next_f64());
             let (r, phi) = (reach * u.sqrt(), 2.0 * std::f64::consts::PI * v);
             let p = DVec3::new(r * phi.cos(), r * phi.sin(), z);
-            let lo = placed[..layer_start].iter().rposition(|q| q.z < z - 1.5 * min_d).map_or(0, |k| k + 1);
+            let lo = placed[..layer_start]
+                .iter()
+                .rposition(|q| q.z < z - 1.5 * min_d)
+                .map_or(0, |k| k + 1);
             if placed[lo..].iter().all(|q| (*q - p).length() >= min_d) {
                 placed.push(p);
                 misses = 0;
@@ -116,7 +123,12 @@ fn place_centres(count: usize, rb: f64, rc: f64, gap: f64, seed: u64) -> Result<
 fn uniform_rotation(u: [f64; 3]) -> DQuat {
     let tau = 2.0 * std::f64::consts::PI;
     let (a, b) = ((1.0 - u[0]).sqrt(), u[0].sqrt());
-    DQuat::from_xyzw(a * (tau * u[1]).sin(), a * (tau * u[1]).cos(), b * (tau * u[2]).sin(), b * (tau * u[2]).cos())
+    DQuat::from_xyzw(
+        a * (tau * u[1]).sin(),
+        a * (tau * u[1]).cos(),
+        b * (tau * u[2]).sin(),
+        b * (tau * u[2]).cos(),
+    )
 }
 
 pub struct MptRun {
@@ -151,13 +163,29 @@ impl MptRun {
             add_agglomerate(&mut base, &agg.rotated(q), *c, materials)?;
         }
         let top = centres.iter().map(|c| c.z).fold(0.0, f64::max) + 2.0 * rb;
-        let bottom = base.add_wall(WallShape::Plate { point: DVec3::ZERO, normal: DVec3::Z, radius: None }, wall_material)?;
+        let bottom = base.add_wall(
+            WallShape::Plate {
+                point: DVec3::ZERO,
+                normal: DVec3::Z,
+                radius: None,
+            },
+            wall_material,
+        )?;
         base.add_wall(
-            WallShape::Cylinder { base: DVec3::ZERO, axis: DVec3::Z, radius: rc, height: 2.0 * top },
+            WallShape::Cylinder {
+                base: DVec3::ZERO,
+                axis: DVec3::Z,
+                radius: rc,
+                height: 2.0 * top,
+            },
             wall_material,
         )?;
         let punch = base.add_wall(
-            WallShape::Plate { point: DVec3::new(0.0, 0.0, 2.0 * top), normal: -DVec3::Z, radius: None },
+            WallShape::Plate {
+                point: DVec3::new(0.0, 0.0, 2.0 * top),
+                normal: -DVec3::Z,
+                radius: None,
+            },
             wall_material,
         )?;
         if base.options.gravity == DVec3::ZERO {

@@ -70,7 +70,11 @@ impl PaperParameters {
         };
         match model {
             PaperModel::Lf228 => base,
-            PaperModel::Hf228 => PaperParameters { poraver_youngs: 861.0e6, poraver_breakage_strain: 0.0050, ..base },
+            PaperModel::Hf228 => PaperParameters {
+                poraver_youngs: 861.0e6,
+                poraver_breakage_strain: 0.0050,
+                ..base
+            },
             PaperModel::Hf348 => PaperParameters {
                 poraver_youngs: 341.0e6,
                 poraver_breakage_strain: 0.0056,
@@ -106,18 +110,41 @@ impl PaperParameters {
     pub fn scene(&self, seed: u64) -> Result<(Scene, AgglomerateMaterials, MaterialId), SolverError> {
         let mut s = Scene::new();
         s.options.seed = seed;
-        let poraver = s.add_material(Material::new("poraver", self.poraver_density, self.poraver_youngs, self.poraver_poisson)?);
-        let wax = s.add_material(Material::new("wax", self.wax_density, self.wax_youngs, self.wax_poisson)?);
+        let poraver = s.add_material(Material::new(
+            "poraver",
+            self.poraver_density,
+            self.poraver_youngs,
+            self.poraver_poisson,
+        )?);
+        let wax = s.add_material(Material::new(
+            "wax",
+            self.wax_density,
+            self.wax_youngs,
+            self.wax_poisson,
+        )?);
         let steel = s.add_material(Material::new("steel", 7850.0, 210.0e9, 0.3)?);
         let e = self.restitution;
-        s.set_interaction(poraver, poraver, Interaction::new(e, self.friction_poraver_poraver, 0.0)?)?;
-        s.set_interaction(poraver, steel, Interaction::new(e, self.friction_poraver_steel, 0.0)?)?;
+        s.set_interaction(
+            poraver,
+            poraver,
+            Interaction::new(e, self.friction_poraver_poraver, 0.0)?,
+        )?;
+        s.set_interaction(
+            poraver,
+            steel,
+            Interaction::new(e, self.friction_poraver_steel, 0.0)?,
+        )?;
         s.set_interaction(wax, wax, Interaction::new(e, self.friction_wax_wax, 0.0)?)?;
         s.set_interaction(wax, steel, Interaction::new(e, self.friction_wax_steel, 0.0)?)?;
         s.set_interaction(wax, poraver, Interaction::new(e, self.friction_wax_poraver, 0.0)?)?;
-        let core_bond = s.add_bond_model(self.bond(self.poraver_youngs, self.poraver_poisson, self.poraver_breakage_strain));
+        let core_bond = s.add_bond_model(self.bond(
+            self.poraver_youngs,
+            self.poraver_poisson,
+            self.poraver_breakage_strain,
+        ));
         // Wax–wax and wax–Poraver bonds are modelled alike (paper 000).
-        let coating_bond = s.add_bond_model(self.bond(self.wax_youngs, self.wax_poisson, self.wax_breakage_strain));
+        let coating_bond =
+            s.add_bond_model(self.bond(self.wax_youngs, self.wax_poisson, self.wax_breakage_strain));
         let materials = AgglomerateMaterials {
             core: poraver,
             coating: wax,

@@ -42,7 +42,12 @@ pub fn add_agglomerate(
             BondClass::Coating => m.coating_bond,
         };
         let d = 2.0 * agg.radii[i as usize].min(agg.radii[j as usize]) * m.bond_diameter_ratio;
-        scene.add_bond(ParticleId((first + i as usize) as u32), ParticleId((first + j as usize) as u32), d, model)?;
+        scene.add_bond(
+            ParticleId((first + i as usize) as u32),
+            ParticleId((first + j as usize) as u32),
+            d,
+            model,
+        )?;
     }
     Ok(first..scene.particles.len())
 }

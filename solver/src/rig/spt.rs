@@ -57,12 +57,20 @@ impl SptConfig {
         positive("sample_spacing", self.sample_spacing)?;
         positive("dt_safety", self.dt_safety)?;
         if self.dt_safety > 1.0 {
-            return Err(SolverError::invalid("dt_safety", self.dt_safety, "must be at most 1"));
+            return Err(SolverError::invalid(
+                "dt_safety",
+                self.dt_safety,
+                "must be at most 1",
+            ));
         }
         non_negative("initial_gap", self.initial_gap)?;
         positive("density_scale", self.density_scale)?;
         if !(self.break_drop > 0.0 && self.break_drop < 1.0) {
-            return Err(SolverError::invalid("break_drop", self.break_drop, "must lie in (0, 1)"));
+            return Err(SolverError::invalid(
+                "break_drop",
+                self.break_drop,
+                "must lie in (0, 1)",
+            ));
         }
         if let Some(f) = self.stop_fraction {
             if !(f > 0.0 && f < 1.0) {
@@ -150,13 +158,37 @@ impl SptRun {
                 m.density *= config.density_scale;
             }
         }
-        let bottom_z = agg.positions.iter().zip(&agg.radii).map(|(p, r)| p.z - r).fold(f64::INFINITY, f64::min);
-        let top_z = agg.positions.iter().zip(&agg.radii).map(|(p, r)| p.z + r).fold(f64::NEG_INFINITY, f64::max);
+        let bottom_z = agg
+            .positions
+            .iter()
+            .zip(&agg.radii)
+            .map(|(p, r)| p.z - r)
+            .fold(f64::INFINITY, f64::min);
+        let top_z = agg
+            .positions
+            .iter()
+            .zip(&agg.radii)
+            .map(|(p, r)| p.z + r)
+            .fold(f64::NEG_INFINITY, f64::max);
         let range = add_agglomerate(&mut base, agg, DVec3::new(0.0, 0.0, -bottom_z), materials)?;
         let height = top_z - bottom_z;
-        let bottom = base.add_wall(WallShape::Plate { point: DVec3::ZERO, normal: DVec3::Z, radius: None }, plate_material)?;
+        let bottom = base.add_wall(
+            WallShape::Plate {
+                point: DVec3::ZERO,
+                normal: DVec3::Z,
+                radius: None,
+            },
+            plate_material,
+        )?;
         let top_point = DVec3::new(0.0, 0.0, height + config.initial_gap * agg.diameter);
-        let top = base.add_wall(WallShape::Plate { point: top_point, normal: -DVec3::Z, radius: None }, plate_material)?;
+        let top = base.add_wall(
+            WallShape::Plate {
+                point: top_point,
+                normal: -DVec3::Z,
+                radius: None,
+            },
+            plate_material,
+        )?;
         base.walls[top.index()].velocity = DVec3::new(0.0, 0.0, -config.speed);
         // Fragments leave the plates sideways after the break: the health domain reaches five
         // diameters out, but not far below the lower plate or above the upper one.
@@ -315,13 +347,22 @@ pub fn run_batch(
 ) -> Vec<Result<(), SolverError>> {
     let mut status: Vec<Result<(), SolverError>> = runs.iter().map(|_| Ok(())).collect();
     loop {
-        let active: Vec<usize> = (0..runs.len()).filter(|&k| !runs[k].finished() && status[k].is_ok()).collect();
+        let active: Vec<usize> = (0..runs.len())
+            .filter(|&k| !runs[k].finished() && status[k].is_ok())
+            .collect();
         if active.is_empty() {
             return status;
         }
         // Advance to the next sample of whichever run is due first.
-        let steps = active.iter().map(|&k| runs[k].sample_steps - runs[k].since_sample).min().unwrap_or(1);
-        let mut scenes: Vec<Scene> = active.iter().map(|&k| std::mem::take(&mut runs[k].scene)).collect();
+        let steps = active
+            .iter()
+            .map(|&k| runs[k].sample_steps - runs[k].since_sample)
+            .min()
+            .unwrap_or(1);
+        let mut scenes: Vec<Scene> = active
+            .iter()
+            .map(|&k| std::mem::take(&mut runs[k].scene))
+            .collect();
         let results = advance(&mut scenes, steps);
         for ((&k, scene), res) in active.iter().zip(scenes).zip(results) {
             let run = &mut runs[k];
@@ -337,8 +378,14 @@ pub fn run_batch(
                 Err(e) => status[k] = Err(e),
             }
         }
-        let done = (0..runs.len()).filter(|&k| runs[k].finished() || status[k].is_err()).count();
-        let reached = runs.iter().filter_map(|r| r.samples.last()).map(|s| s.displacement).fold(0.0, f64::max);
+        let done = (0..runs.len())
+            .filter(|&k| runs[k].finished() || status[k].is_err())
+            .count();
+        let reached = runs
+            .iter()
+            .filter_map(|r| r.samples.last())
+            .map(|s| s.displacement)
+            .fold(0.0, f64::max);
         progress(done, reached);
     }
 }

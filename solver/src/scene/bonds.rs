@@ -141,7 +141,15 @@ impl Bonds {
         self.intact.iter().filter(|&&x| x).count()
     }
 
-    pub fn push(&mut self, a: u32, b: u32, model: BondModelId, diameter: f64, length0: f64, axis: DVec3) -> usize {
+    pub fn push(
+        &mut self,
+        a: u32,
+        b: u32,
+        model: BondModelId,
+        diameter: f64,
+        length0: f64,
+        axis: DVec3,
+    ) -> usize {
         self.a.push(a);
         self.b.push(b);
         self.model.push(model);

@@ -70,7 +70,12 @@ impl Scene {
             .ok_or_else(|| SolverError::invalid("material", m.0, "no such material in this scene"))
     }
 
-    pub fn set_interaction(&mut self, a: MaterialId, b: MaterialId, inter: Interaction) -> Result<(), SolverError> {
+    pub fn set_interaction(
+        &mut self,
+        a: MaterialId,
+        b: MaterialId,
+        inter: Interaction,
+    ) -> Result<(), SolverError> {
         self.check_material(a)?;
         self.check_material(b)?;
         self.interactions.set(a, b, inter);
@@ -78,7 +83,12 @@ impl Scene {
     }
 
     /// Adds a sphere at rest; the particle list changes, so contact lists are rebuilt.
-    pub fn add_sphere(&mut self, position: DVec3, radius: f64, material: MaterialId) -> Result<ParticleId, SolverError> {
+    pub fn add_sphere(
+        &mut self,
+        position: DVec3,
+        radius: f64,
+        material: MaterialId,
+    ) -> Result<ParticleId, SolverError> {
         positive("radius", radius)?;
         check_finite_vec("position", position)?;
         let density = self.check_material(material)?.density;
@@ -91,14 +101,27 @@ impl Scene {
     pub fn add_wall(&mut self, shape: WallShape, material: MaterialId) -> Result<WallId, SolverError> {
         self.check_material(material)?;
         let shape = match shape {
-            WallShape::Plate { point, normal, radius } => {
+            WallShape::Plate {
+                point,
+                normal,
+                radius,
+            } => {
                 check_finite_vec("point", point)?;
                 if let Some(r) = radius {
                     positive("radius", r)?;
                 }
-                WallShape::Plate { point, normal: unit("normal", normal)?, radius }
+                WallShape::Plate {
+                    point,
+                    normal: unit("normal", normal)?,
+                    radius,
+                }
             }
-            WallShape::Cylinder { base, axis, radius, height } => {
+            WallShape::Cylinder {
+                base,
+                axis,
+                radius,
+                height,
+            } => {
                 check_finite_vec("base", base)?;
                 WallShape::Cylinder {
                     base,
@@ -120,7 +143,13 @@ impl Scene {
     }
 
     /// Bonds two particles with a cylinder of diameter `diameter`; L₀ is their current distance.
-    pub fn add_bond(&mut self, a: ParticleId, b: ParticleId, diameter: f64, model: BondModelId) -> Result<BondId, SolverError> {
+    pub fn add_bond(
+        &mut self,
+        a: ParticleId,
+        b: ParticleId,
+        diameter: f64,
+        model: BondModelId,
+    ) -> Result<BondId, SolverError> {
         let n = self.particles.len();
         for (key, p) in [("a", a), ("b", b)] {
             if p.index() >= n {
@@ -128,7 +157,11 @@ impl Scene {
             }
         }
         if a == b {
-            return Err(SolverError::invalid("b", b.0, "a bond needs two different particles"));
+            return Err(SolverError::invalid(
+                "b",
+                b.0,
+                "a bond needs two different particles",
+            ));
         }
         if model.index() >= self.bond_models.len() {
             return Err(SolverError::invalid("model", model.0, "no such bond model"));
@@ -139,7 +172,11 @@ impl Scene {
         let d = self.particles.position[b.index()] - self.particles.position[a.index()];
         let length = d.length();
         if !(length > 0.0) {
-            return Err(SolverError::invalid("b", b.0, "bonded particles must not coincide"));
+            return Err(SolverError::invalid(
+                "b",
+                b.0,
+                "bonded particles must not coincide",
+            ));
         }
         let k = self.bonds.push(a.0, b.0, model, diameter, length, d / length);
         Ok(BondId(k as u32))
@@ -161,8 +198,17 @@ impl Scene {
     /// Verlet skin in use.
     pub fn skin(&self) -> f64 {
         self.options.skin.unwrap_or_else(|| {
-            let rmin = self.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-            if rmin.is_finite() { 0.2 * rmin } else { 0.0 }
+            let rmin = self
+                .particles
+                .radius
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min);
+            if rmin.is_finite() {
+                0.2 * rmin
+            } else {
+                0.0
+            }
         })
     }
 
@@ -195,7 +241,13 @@ impl Scene {
         };
         for a in 0..n {
             for b in a..n {
-                if used[a] && used[b] && self.interactions.get(MaterialId(a as u32), MaterialId(b as u32)).is_none() {
+                if used[a]
+                    && used[b]
+                    && self
+                        .interactions
+                        .get(MaterialId(a as u32), MaterialId(b as u32))
+                        .is_none()
+                {
                     return Err(missing(a, b));
                 }
             }

@@ -27,11 +27,7 @@ pub enum WallMotion {
     Prescribed,
     /// A plate that moves along its normal to hold a compressive force `target` [N]:
     /// speed = gain · (target − measured), limited to `max_speed` (a proportional controller).
-    Servo {
-        target: f64,
-        gain: f64,
-        max_speed: f64,
-    },
+    Servo { target: f64, gain: f64, max_speed: f64 },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -88,8 +84,14 @@ impl Wall {
 
     /// Updates a servo wall's velocity from the force of the step just computed.
     pub fn update_servo(&mut self) {
-        if let (WallMotion::Servo { target, gain, max_speed }, WallShape::Plate { normal, .. }) =
-            (self.motion, &self.shape)
+        if let (
+            WallMotion::Servo {
+                target,
+                gain,
+                max_speed,
+            },
+            WallShape::Plate { normal, .. },
+        ) = (self.motion, &self.shape)
         {
             let speed = (gain * (target - self.normal_force())).clamp(-max_speed, max_speed);
             self.velocity = *normal * speed;
