@@ -1,5 +1,5 @@
 //! The calibration library (stdlib/pso.rhai, sweep.rhai, sensitivity.rhai, lf.rhai) and the
-//! scripts built on it (scripts/calibrate.rhai, scripts/sensitivity_lf.rhai), run through the
+//! scripts built on it (scripts/calibrate.rhai, scripts/sensitivity.rhai), run through the
 //! binary at test size: recovery of known parameters, exact resumption of an interrupted swarm
 //! and of an interrupted sweep, and a ranking that puts a parameter without effect last.
 
@@ -462,7 +462,7 @@ fn the_sensitivity_script_writes_its_ranking() {
         "--set",
         "morris=1",
     ];
-    let run = run_script("sensitivity_lf.rhai", &dir, &settings);
+    let run = run_script("sensitivity.rhai", &dir, &settings);
     assert!(run.stdout.contains("1. youngs"), "{}", run.stdout);
     let out = dir.join("out");
     assert_files(

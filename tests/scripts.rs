@@ -36,7 +36,7 @@ fn small_settings(name: &str) -> Option<&'static [&'static str]> {
             "particles=3",
             "iterations=2",
         ]),
-        "sensitivity_lf.rhai" => Some(&[
+        "sensitivity.rhai" => Some(&[
             "diameter=0.8",
             "max_displacement=0.05",
             "parameters=youngs,density",

@@ -3,8 +3,8 @@
 //! In order: the folder named by `DEMBPM_STDLIB`; `stdlib/` beside the binary (an installed copy);
 //! `stdlib/` in a folder above the binary (a source tree, where the binary sits in
 //! `target/release/`). A folder counts only if it holds `rigs.rhai`, so an unrelated `stdlib/`
-//! higher up is never picked. A script's own folder is searched before the library, so a script
-//! can ship its helper modules beside itself.
+//! higher up is never picked. A script's own folder is searched after the library, so a script
+//! can ship helper modules beside itself under names the library does not use.
 
 use rhai::module_resolvers::{FileModuleResolver, ModuleResolversCollection};
 use std::path::{Path, PathBuf};
@@ -36,15 +36,17 @@ pub fn locate() -> Result<PathBuf, String> {
         .ok_or_else(|| format!("no stdlib/ folder beside or above {}; set {ENV}", exe.display()))
 }
 
-/// Module resolution for a script in `script_dir` (none for the REPL: the working folder).
+/// Module resolution for a script in `script_dir` (none for the REPL: the working folder). The
+/// library comes first: its module names are reserved, so a script named like a library module
+/// (scripts/sensitivity.rhai importing "sensitivity") gets the library, not itself.
 pub fn resolver(script_dir: Option<&Path>, library: Option<&Path>) -> ModuleResolversCollection {
     let mut all = ModuleResolversCollection::new();
-    all.push(FileModuleResolver::new_with_path(
-        script_dir.unwrap_or(Path::new(".")),
-    ));
     if let Some(lib) = library {
         all.push(FileModuleResolver::new_with_path(lib));
     }
+    all.push(FileModuleResolver::new_with_path(
+        script_dir.unwrap_or(Path::new(".")),
+    ));
     all
 }
 

@@ -4,7 +4,7 @@
 // of the breakage force or the breakage displacement; optionally Morris elementary effects over a
 // box around the same values.
 //
-//   dembpm script scripts/sensitivity_lf.rhai [--set morris=4]
+//   dembpm script scripts/sensitivity.rhai [--set morris=4]
 //
 // Writes into the output folder: sensitivity.csv (the ranking: rank, parameter, score, the varied
 // values, the relative changes of each measure up and down), sensitivity.png / .svg (bar plot),
