@@ -1,7 +1,9 @@
 // Twin of solver/src/model/bond_frame.rs (physics.md §3), in f32. Bond from a to b, axis from a to
 // b, relative motion b minus a, loads acting on b. Rust's Option<Failure> is `failed` (0 = none)
 // with `mode` and `ratio`. bond_kinematics takes the separation d = x_b − x_a, which the pass
-// forms from grid positions, instead of the two positions.
+// forms from grid positions, instead of the two positions. BondForces carries one field more than
+// Rust's, `moment` (m_tor + m_bend, the part of the torques that is not the couple): the device
+// stores the force and that moment, not both torques, and forms the couple again in the gather.
 
 struct BondSection {
     diameter: f32,
@@ -158,11 +160,12 @@ struct BondForces {
     force_on_a: vec3<f32>,
     torque_on_a: vec3<f32>,
     torque_on_b: vec3<f32>,
+    moment: vec3<f32>,
 }
 
 fn assemble(loads: BondLoads, n: vec3<f32>, length: f32) -> BondForces {
     let force_on_a = loads.f_n * n - loads.f_t;
     let couple = (0.5 * length) * cross(n, force_on_a);
     let moment = loads.m_tor + loads.m_bend;
-    return BondForces(force_on_a, couple - moment, couple + moment);
+    return BondForces(force_on_a, couple - moment, couple + moment, moment);
 }

@@ -71,7 +71,7 @@ fn bond_step(model: BondModel, c: BondConstants, id: u32, e: BondEnds, state: Bo
     }
     var out: BondStep;
     if law.failure.failed != 0u {
-        out.forces = BondForces(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+        out.forces = BondForces(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
     } else if model.damping > 0.0 {
         let m_star = e.m_a * e.m_b / (e.m_a + e.m_b);
         let i_star = e.i_a * e.i_b / (e.i_a + e.i_b);

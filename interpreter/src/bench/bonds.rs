@@ -4,7 +4,6 @@
 use super::lattice::{self, SPACING};
 use super::report::{machine, summary, Figures};
 use super::BenchArgs;
-use dembpm_solver::cpu::CpuBackend;
 use dembpm_solver::scene::{BondLaw, BondModel, ParticleId, Scene, WallShape};
 use dembpm_solver::DVec3;
 use std::time::Instant;
@@ -73,15 +72,19 @@ fn bonded_lattice(args: &BenchArgs, n: usize) -> Result<Scene, String> {
 }
 
 pub fn run(args: &BenchArgs, n: usize) -> Result<Figures, String> {
-    let cpu = CpuBackend::new(args.threads).map_err(|e| e.to_string())?;
+    let (mut backend, threads) = args.backend()?;
     let start = bonded_lattice(args, n)?;
     let mut walls = Vec::new();
     let mut last = start.clone();
     for _ in 0..args.repeats.max(1) {
         let mut s = start.clone();
-        cpu.advance(&mut s, args.warm).map_err(|e| e.to_string())?;
+        backend
+            .advance(&mut s, args.warm_steps())
+            .map_err(|e| e.to_string())?;
         let t0 = Instant::now();
-        cpu.advance(&mut s, args.timed).map_err(|e| e.to_string())?;
+        backend
+            .advance(&mut s, args.timed_steps())
+            .map_err(|e| e.to_string())?;
         walls.push(t0.elapsed().as_secs_f64());
         last = s;
     }
@@ -89,24 +92,26 @@ pub fn run(args: &BenchArgs, n: usize) -> Result<Figures, String> {
     if args.result_line {
         println!(
             "RESULT {}",
-            serde_json::json!({"wall_s": walls[walls.len() - 1], "ntimed": args.timed, "N": np, "bonds": nb})
+            serde_json::json!({"wall_s": walls[walls.len() - 1], "ntimed": args.timed_steps(), "N": np, "bonds": nb})
         );
     }
     let (med, min, max) = summary(walls);
     Ok(Figures {
         case: "bonds".into(),
-        backend: "cpu".into(),
-        threads: cpu.threads(),
+        backend: backend.name(),
+        adapter: backend.adapter(),
+        threads,
         particles: np,
         bonds: Some(nb),
         contacts_per_particle: Some(2.0 * last.contacts.pairs.contact_count() as f64 / np as f64),
-        steps: args.timed,
+        steps: args.timed_steps(),
         wall_s: med,
         wall_s_min: min,
         wall_s_max: max,
-        particle_steps_per_s: Some(np as f64 * args.timed as f64 / med),
-        bond_steps_per_s: Some(nb as f64 * args.timed as f64 / med),
+        particle_steps_per_s: Some(np as f64 * args.timed_steps() as f64 / med),
+        bond_steps_per_s: Some(nb as f64 * args.timed_steps() as f64 / med),
         bytes_host: Some(last.host_bytes()),
+        bytes_device: (backend.name() == "gpu").then(|| backend.device_bytes() as usize),
         machine: machine(),
         ..Default::default()
     })

@@ -3,7 +3,7 @@
 use super::lattice::{self, SplitMix};
 use super::report::{machine, summary, Figures};
 use super::BenchArgs;
-use dembpm_solver::cpu::CpuBackend;
+use dembpm_solver::backend::Backend;
 use dembpm_solver::scene::Scene;
 use dembpm_solver::DVec3;
 use std::time::Instant;
@@ -12,7 +12,7 @@ use std::time::Instant;
 /// it is switched off again before timing.
 const SETTLE_STEPS: u64 = 15_000;
 
-fn settled_scene(args: &BenchArgs, n: usize, cpu: &CpuBackend) -> Result<Scene, String> {
+fn settled_scene(args: &BenchArgs, n: usize, backend: &mut dyn Backend) -> Result<Scene, String> {
     let (mut s, m) = lattice::base_scene();
     if let Some(skin) = args.skin {
         s.options.skin = Some(skin);
@@ -32,7 +32,7 @@ fn settled_scene(args: &BenchArgs, n: usize, cpu: &CpuBackend) -> Result<Scene, 
                 s.particles.velocity[i.index()] = DVec3::new(u(), u(), u());
             }
             s.options.local_damping = 0.3;
-            cpu.advance(&mut s, SETTLE_STEPS).map_err(|e| e.to_string())?;
+            backend.advance(&mut s, SETTLE_STEPS).map_err(|e| e.to_string())?;
             s.options.local_damping = 0.0;
             for v in s
                 .particles
@@ -52,15 +52,19 @@ fn settled_scene(args: &BenchArgs, n: usize, cpu: &CpuBackend) -> Result<Scene, 
 }
 
 pub fn run(args: &BenchArgs, n: usize) -> Result<Figures, String> {
-    let cpu = CpuBackend::new(args.threads).map_err(|e| e.to_string())?;
-    let settled = settled_scene(args, n, &cpu)?;
+    let (mut backend, threads) = args.backend()?;
+    let settled = settled_scene(args, n, backend.as_mut())?;
     let mut walls = Vec::new();
     let mut last = settled.clone();
     for _ in 0..args.repeats.max(1) {
         let mut s = settled.clone();
-        cpu.advance(&mut s, args.warm).map_err(|e| e.to_string())?;
+        backend
+            .advance(&mut s, args.warm_steps())
+            .map_err(|e| e.to_string())?;
         let t0 = Instant::now();
-        cpu.advance(&mut s, args.timed).map_err(|e| e.to_string())?;
+        backend
+            .advance(&mut s, args.timed_steps())
+            .map_err(|e| e.to_string())?;
         walls.push(t0.elapsed().as_secs_f64());
         last = s;
     }
@@ -69,22 +73,24 @@ pub fn run(args: &BenchArgs, n: usize) -> Result<Figures, String> {
     if args.result_line {
         println!(
             "RESULT {}",
-            serde_json::json!({"wall_s": walls[walls.len() - 1], "ntimed": args.timed, "N": np, "pp_end": contacts})
+            serde_json::json!({"wall_s": walls[walls.len() - 1], "ntimed": args.timed_steps(), "N": np, "pp_end": contacts})
         );
     }
     let (med, min, max) = summary(walls);
     Ok(Figures {
         case: "contacts".into(),
-        backend: "cpu".into(),
-        threads: cpu.threads(),
+        backend: backend.name(),
+        adapter: backend.adapter(),
+        threads,
         particles: np,
         contacts_per_particle: Some(2.0 * contacts as f64 / np as f64),
-        steps: args.timed,
+        steps: args.timed_steps(),
         wall_s: med,
         wall_s_min: min,
         wall_s_max: max,
-        particle_steps_per_s: Some(np as f64 * args.timed as f64 / med),
+        particle_steps_per_s: Some(np as f64 * args.timed_steps() as f64 / med),
         bytes_host: Some(last.host_bytes()),
+        bytes_device: (backend.name() == "gpu").then(|| backend.device_bytes() as usize),
         machine: machine(),
         ..Default::default()
     })

@@ -5,10 +5,13 @@
 mod bonds;
 mod contacts;
 mod lattice;
+mod mpt_scale;
 mod report;
 mod spt;
 
 use clap::Args;
+use dembpm_solver::backend::{self, Backend, BackendKind};
+use dembpm_solver::cpu::CpuBackend;
 use dembpm_solver::rig::paper::PaperModel;
 use report::Figures;
 
@@ -26,12 +29,12 @@ pub struct BenchArgs {
     /// Worker threads of the CPU backend (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Untimed steps before the timed ones.
-    #[arg(long, default_value_t = 1000)]
-    pub warm: u64,
-    /// Timed steps.
-    #[arg(long, default_value_t = 2000)]
-    pub timed: u64,
+    /// Untimed steps before the timed ones (default 1000; mpt-scale: 1).
+    #[arg(long)]
+    pub warm: Option<u64>,
+    /// Timed steps (default 2000; mpt-scale: 3).
+    #[arg(long)]
+    pub timed: Option<u64>,
     /// Separate runs per figure (the median is reported).
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
@@ -45,6 +48,44 @@ pub struct BenchArgs {
     /// Also print `RESULT {json}` lines with the timed wall time of the last run (peer driver format).
     #[arg(long)]
     pub result_line: bool,
+    /// `cpu`, `gpu` (any adapter, a software one included) or `auto` (default: cpu; mpt-scale
+    /// runs the CPU and, if there is one, a GPU adapter).
+    #[arg(long)]
+    pub backend: Option<String>,
+    /// Agglomerates of the mpt-scale beds (default 2306, the papers' count).
+    #[arg(long)]
+    pub count: Option<usize>,
+}
+
+impl BenchArgs {
+    pub fn warm_steps(&self) -> u64 {
+        self.warm.unwrap_or(1000)
+    }
+
+    pub fn timed_steps(&self) -> u64 {
+        self.timed.unwrap_or(2000)
+    }
+
+    /// The backend `--backend` names, with the worker threads it reports: the CPU one runs
+    /// `--threads` workers, a GPU is driven by one host thread.
+    pub fn backend(&self) -> Result<(Box<dyn Backend>, usize), String> {
+        let name = self.backend.as_deref().unwrap_or("cpu");
+        let kind: BackendKind = name
+            .parse()
+            .map_err(|e: dembpm_solver::SolverError| e.to_string())?;
+        if kind == BackendKind::Cpu {
+            let cpu = CpuBackend::new(self.threads).map_err(|e| e.to_string())?;
+            let threads = cpu.threads();
+            return Ok((Box::new(cpu), threads));
+        }
+        let b = backend::select(kind).map_err(|e| e.to_string())?;
+        let threads = if b.name() == "cpu" {
+            rayon::current_num_threads()
+        } else {
+            1
+        };
+        Ok((b, threads))
+    }
 }
 
 pub fn run(args: &BenchArgs) -> Result<(), String> {
@@ -74,6 +115,14 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                 }
                 continue;
             }
+            "mpt-scale" => {
+                for model in [PaperModel::Lf228, PaperModel::Hf228] {
+                    for figures in mpt_scale::run(args, model)? {
+                        figures.print(args.json);
+                    }
+                }
+                continue;
+            }
             _ => {}
         }
         for &n in &sizes {
@@ -82,8 +131,8 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                 "bonds" | "bonded-lattice" => bonds::run(args, n)?,
                 other => {
                     return Err(format!(
-                        "unknown bench case `{other}` (known: contacts, bonds, spt, spt-lf, batch)"
-                    ))
+                    "unknown bench case `{other}` (known: contacts, bonds, spt, spt-lf, batch, mpt-scale)"
+                ))
                 }
             };
             figures.print(args.json);

@@ -4,12 +4,11 @@
 use super::report::{machine, summary, Figures};
 use super::BenchArgs;
 use dembpm_solver::agglomerate::{generate_hf, generate_lf, HfParams, LfParams};
-use dembpm_solver::cpu::CpuBackend;
+use dembpm_solver::backend::Backend;
 use dembpm_solver::rig::paper::{PaperModel, PaperParameters};
 use dembpm_solver::rig::spt::{run_batch, SptConfig, SptRun};
 use dembpm_solver::scene::Scene;
 use dembpm_solver::SolverError;
-use rayon::prelude::*;
 use std::time::Instant;
 
 fn build(model: PaperModel, seed: u64) -> Result<SptRun, String> {
@@ -33,10 +32,15 @@ fn build(model: PaperModel, seed: u64) -> Result<SptRun, String> {
     SptRun::new(scene, &agg, &materials, steel, config).map_err(err)
 }
 
-/// Runs the batch on the CPU: the scenes advance in parallel, one thread each.
-fn run_cpu(runs: &mut [SptRun], cpu: &CpuBackend) -> Result<(), String> {
+/// Runs the batch as one: on the CPU the scenes advance in parallel, one thread each; on a GPU in
+/// one set of dispatches.
+fn run_on(runs: &mut [SptRun], backend: &mut dyn Backend) -> Result<(), String> {
     let mut advance = |scenes: &mut [Scene], steps: u64| -> Vec<Result<(), SolverError>> {
-        scenes.par_iter_mut().map(|s| cpu.advance(s, steps)).collect()
+        let mut out: Vec<Result<(), SolverError>> = scenes.iter().map(|_| Ok(())).collect();
+        if let Err(e) = backend.advance_batch(scenes, steps) {
+            out[0] = Err(e);
+        }
+        out
     };
     for r in run_batch(runs, &mut advance, &mut |_, _| {}) {
         r.map_err(|e| e.to_string())?;
@@ -45,13 +49,13 @@ fn run_cpu(runs: &mut [SptRun], cpu: &CpuBackend) -> Result<(), String> {
 }
 
 pub fn run_single(args: &BenchArgs, model: PaperModel) -> Result<Figures, String> {
-    let cpu = CpuBackend::new(args.threads).map_err(|e| e.to_string())?;
+    let (mut backend, threads) = args.backend()?;
     let mut walls = Vec::new();
     let mut last = None;
     for _ in 0..args.repeats.max(1) {
         let mut runs = vec![build(model, 1)?];
         let t0 = Instant::now();
-        run_cpu(&mut runs, &cpu)?;
+        run_on(&mut runs, backend.as_mut())?;
         walls.push(t0.elapsed().as_secs_f64());
         last = runs.pop();
     }
@@ -61,8 +65,9 @@ pub fn run_single(args: &BenchArgs, model: PaperModel) -> Result<Figures, String
     let (np, nb) = (run.scene.particles.len(), run.scene.bonds.len());
     Ok(Figures {
         case: format!("spt-{}", if model == PaperModel::Lf228 { "lf" } else { "hf" }),
-        backend: "cpu".into(),
-        threads: cpu.threads(),
+        backend: backend.name(),
+        adapter: backend.adapter(),
+        threads,
         particles: np,
         bonds: Some(nb),
         steps: r.steps,
@@ -87,7 +92,7 @@ pub fn run_single(args: &BenchArgs, model: PaperModel) -> Result<Figures, String
 
 /// K LF scenes as one batch vs one scene alone: throughput ratio.
 pub fn run_batch_case(args: &BenchArgs, k: usize) -> Result<Figures, String> {
-    let cpu = CpuBackend::new(args.threads).map_err(|e| e.to_string())?;
+    let (mut backend, threads) = args.backend()?;
     let mut walls = Vec::new();
     let mut steps = 0;
     let mut np = 0;
@@ -96,7 +101,7 @@ pub fn run_batch_case(args: &BenchArgs, k: usize) -> Result<Figures, String> {
             .map(|i| build(PaperModel::Lf228, 1 + i as u64))
             .collect::<Result<Vec<_>, _>>()?;
         let t0 = Instant::now();
-        run_cpu(&mut runs, &cpu)?;
+        run_on(&mut runs, backend.as_mut())?;
         walls.push(t0.elapsed().as_secs_f64());
         steps = runs.iter().map(|r| r.scene.steps).sum();
         np = runs.iter().map(|r| r.scene.particles.len()).sum();
@@ -104,8 +109,9 @@ pub fn run_batch_case(args: &BenchArgs, k: usize) -> Result<Figures, String> {
     let (med, min, max) = summary(walls);
     Ok(Figures {
         case: format!("batch-{k}"),
-        backend: "cpu".into(),
-        threads: cpu.threads(),
+        backend: backend.name(),
+        adapter: backend.adapter(),
+        threads,
         particles: np,
         steps,
         wall_s: med,

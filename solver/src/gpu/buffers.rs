@@ -1,19 +1,29 @@
 //! Device buffers by name, their upload and read-back, and the bytes they hold on the device.
 //!
-//! Every array of the simulation is one buffer bound whole. A binding may not exceed the adapter's
-//! `max_storage_buffer_binding_size` (128 MiB on lavapipe, 2–4 GiB on desktop GPUs); a scene whose
-//! largest array would is refused with the array's name and size, rather than being split, because
-//! the gathers read those arrays at random indices.
+//! A binding may not exceed the adapter's `max_storage_buffer_binding_size` (128 MiB on lavapipe,
+//! 2–4 GiB on desktop GPUs). Arrays that kernels read at any index (the per-particle ones) are
+//! bound whole and must fit one binding; the others are bound in windows (see state.rs), so they
+//! only have to fit one buffer (`max_buffer_size`). A scene that does not fit is refused with the
+//! array's name and size.
 
 use super::device::GpuDevice;
 use crate::error::SolverError;
 use std::collections::BTreeMap;
 
+/// How kernels bind an array, which sets the limit it must keep.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Bound {
+    /// In one binding.
+    Whole,
+    /// In windows no larger than a binding.
+    Windows,
+}
+
 #[derive(Default)]
 pub struct Buffers {
     /// Each buffer with the length of its contents: bindings cover exactly that, so a kernel's
     /// arrayLength() is the element count even where the buffer is padded to the minimum size.
-    map: BTreeMap<&'static str, (wgpu::Buffer, u64)>,
+    map: BTreeMap<String, (wgpu::Buffer, u64)>,
 }
 
 /// Usage of every simulation buffer: storage, copies both ways, and indirect dispatch arguments.
@@ -22,21 +32,30 @@ const USAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
     .union(wgpu::BufferUsages::COPY_SRC)
     .union(wgpu::BufferUsages::INDIRECT);
 
+/// Bytes staged at once by uploads and read-backs, so large arrays need no second host copy of
+/// their own size.
+const STAGING: u64 = 64 << 20;
+
 impl Buffers {
-    /// Creates `name` with `bytes` of contents. An empty array still gets one element of
-    /// `elem` bytes (and at least 16): bindings may be neither empty nor smaller than the type.
-    fn create(
+    /// Creates `name` with room for `bytes` of contents, zeroed (wgpu zeroes new buffers). An
+    /// empty array still gets one element of `elem` bytes (and at least 16): bindings may be
+    /// neither empty nor smaller than the type.
+    pub fn create_empty(
         &mut self,
         gpu: &GpuDevice,
-        name: &'static str,
-        bytes: &[u8],
+        name: &str,
+        bytes: u64,
         elem: usize,
+        bound: Bound,
     ) -> Result<(), SolverError> {
-        let size = (bytes.len().max(elem) as u64).max(16).next_multiple_of(4);
-        let limit = gpu.limits.max_storage_buffer_binding_size;
+        let size = bytes.max(elem as u64).max(16).next_multiple_of(4);
+        let (limit, what) = match bound {
+            Bound::Whole => (gpu.limits.max_storage_buffer_binding_size, "binds at once"),
+            Bound::Windows => (gpu.limits.max_buffer_size, "allows in one buffer"),
+        };
         if size > limit {
             return Err(SolverError::Gpu(format!(
-                "array `{name}` needs {:.1} MiB, more than this adapter binds at once ({:.1} MiB): \
+                "array `{name}` needs {:.1} MiB, more than this adapter {what} ({:.1} MiB): \
                  the scene is too large for {}",
                 size as f64 / 1048576.0,
                 limit as f64 / 1048576.0,
@@ -51,17 +70,7 @@ impl Buffers {
                 mapped_at_creation: false,
             })
         })?;
-        if !bytes.is_empty() {
-            let padded = bytes.len().next_multiple_of(4);
-            if padded == bytes.len() {
-                gpu.queue.write_buffer(&buffer, 0, bytes);
-            } else {
-                let mut v = bytes.to_vec();
-                v.resize(padded, 0);
-                gpu.queue.write_buffer(&buffer, 0, &v);
-            }
-        }
-        self.map.insert(name, (buffer, bytes.len() as u64));
+        self.map.insert(name.to_string(), (buffer, bytes));
         Ok(())
     }
 
@@ -69,25 +78,26 @@ impl Buffers {
     pub fn create_from<T: bytemuck::Pod>(
         &mut self,
         gpu: &GpuDevice,
-        name: &'static str,
+        name: &str,
         data: &[T],
+        bound: Bound,
     ) -> Result<(), SolverError> {
-        self.create(gpu, name, bytemuck::cast_slice(data), std::mem::size_of::<T>())
+        let bytes = std::mem::size_of_val(data) as u64;
+        self.create_empty(gpu, name, bytes, std::mem::size_of::<T>(), bound)?;
+        self.write_at(gpu, name, 0, data);
+        Ok(())
     }
 
     /// Creates `name` with `count` zeroed elements of `T`.
     pub fn create_zeroed<T: bytemuck::Pod>(
         &mut self,
         gpu: &GpuDevice,
-        name: &'static str,
+        name: &str,
         count: usize,
+        bound: Bound,
     ) -> Result<(), SolverError> {
-        self.create(
-            gpu,
-            name,
-            &vec![0u8; count * std::mem::size_of::<T>()],
-            std::mem::size_of::<T>(),
-        )
+        let elem = std::mem::size_of::<T>();
+        self.create_empty(gpu, name, (count * elem) as u64, elem, bound)
     }
 
     /// The binding of `name`: its contents, or the whole (minimum-size) buffer of an empty array,
@@ -122,9 +132,26 @@ impl Buffers {
 
     /// Overwrites the start of `name` with `data`.
     pub fn write<T: bytemuck::Pod>(&self, gpu: &GpuDevice, name: &str, data: &[T]) {
-        if !data.is_empty() {
-            gpu.queue
-                .write_buffer(self.buffer(name), 0, bytemuck::cast_slice(data));
+        self.write_at(gpu, name, 0, data);
+    }
+
+    /// Writes `data` into `name` from byte `offset` on, in pieces that are each submitted before
+    /// the next is staged.
+    pub fn write_at<T: bytemuck::Pod>(&self, gpu: &GpuDevice, name: &str, offset: u64, data: &[T]) {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let buffer = self.buffer(name);
+        for (k, piece) in bytes.chunks(STAGING as usize).enumerate() {
+            let at = offset + k as u64 * STAGING;
+            if piece.len() % 4 == 0 {
+                gpu.queue.write_buffer(buffer, at, piece);
+            } else {
+                let mut v = piece.to_vec();
+                v.resize(piece.len().next_multiple_of(4), 0);
+                gpu.queue.write_buffer(buffer, at, &v);
+            }
+            if bytes.len() as u64 > STAGING {
+                gpu.queue.submit([]);
+            }
         }
     }
 
@@ -133,55 +160,60 @@ impl Buffers {
         self.map.values().map(|(b, _)| b.size()).sum()
     }
 
-    /// Reads the first `bytes` bytes of each named buffer back, in one copy and one map.
-    pub fn read(&self, gpu: &GpuDevice, requests: &[(&str, usize)]) -> Result<Vec<Vec<u8>>, SolverError> {
-        let mut offsets = Vec::with_capacity(requests.len());
-        let mut total = 0u64;
-        for (_, bytes) in requests {
-            offsets.push(total);
-            total += (*bytes as u64).next_multiple_of(8);
+    /// Reads `count` elements of `T` of `name` from element `first` on.
+    pub fn read<T: bytemuck::Pod>(
+        &self,
+        gpu: &GpuDevice,
+        name: &str,
+        first: usize,
+        count: usize,
+    ) -> Result<Vec<T>, SolverError> {
+        let elem = std::mem::size_of::<T>();
+        let mut out: Vec<T> = Vec::with_capacity(count);
+        let buffer = self.buffer(name);
+        let total = (count * elem) as u64;
+        let mut done = 0u64;
+        // Whole elements per piece, so each piece casts on its own.
+        let piece_max = (STAGING / elem as u64).max(1) * elem as u64;
+        while done < total {
+            let len = (total - done).min(piece_max);
+            let bytes = read_bytes(gpu, buffer, (first * elem) as u64 + done, len)?;
+            out.extend_from_slice(&bytemuck::pod_collect_to_vec::<u8, T>(&bytes));
+            done += len;
         }
-        if total == 0 {
-            return Ok(requests.iter().map(|_| Vec::new()).collect());
-        }
-        let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("read-back"),
-            size: total,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        for ((name, bytes), off) in requests.iter().zip(&offsets) {
-            let len = (*bytes as u64).next_multiple_of(4);
-            if len > 0 {
-                encoder.copy_buffer_to_buffer(self.buffer(name), 0, &staging, *off, len);
-            }
-        }
-        gpu.queue.submit([encoder.finish()]);
-        let slice = staging.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        gpu.wait()?;
-        rx.recv()
-            .map_err(|_| SolverError::Gpu("read-back was dropped".into()))?
-            .map_err(|e| SolverError::Gpu(format!("read-back failed: {e}")))?;
-        let view = slice
-            .get_mapped_range()
-            .map_err(|e| SolverError::Gpu(format!("read-back cannot be mapped: {e}")))?;
-        let out = requests
-            .iter()
-            .zip(&offsets)
-            .map(|((_, bytes), off)| view[*off as usize..*off as usize + bytes].to_vec())
-            .collect();
-        drop(view);
-        staging.unmap();
         Ok(out)
     }
 }
 
-/// Bytes read back as a vector of `T`.
-pub fn cast<T: bytemuck::Pod>(bytes: &[u8]) -> Vec<T> {
-    bytemuck::pod_collect_to_vec(bytes)
+/// `len` bytes of `buffer` from `offset`, through one staging buffer.
+fn read_bytes(gpu: &GpuDevice, buffer: &wgpu::Buffer, offset: u64, len: u64) -> Result<Vec<u8>, SolverError> {
+    // Copies move multiples of four bytes from four-byte offsets.
+    let start = offset - offset % 4;
+    let end = (offset + len).next_multiple_of(4);
+    let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("read-back"),
+        size: end - start,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    encoder.copy_buffer_to_buffer(buffer, start, &staging, 0, end - start);
+    gpu.queue.submit([encoder.finish()]);
+    let slice = staging.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.wait()?;
+    rx.recv()
+        .map_err(|_| SolverError::Gpu("read-back was dropped".into()))?
+        .map_err(|e| SolverError::Gpu(format!("read-back failed: {e}")))?;
+    let view = slice
+        .get_mapped_range()
+        .map_err(|e| SolverError::Gpu(format!("read-back cannot be mapped: {e}")))?;
+    let skip = (offset - start) as usize;
+    let out = view[skip..skip + len as usize].to_vec();
+    drop(view);
+    staging.unmap();
+    Ok(out)
 }

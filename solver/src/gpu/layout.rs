@@ -11,9 +11,14 @@ pub struct Particle {
     pub radius: f32,
     pub mass: f32,
     pub inertia: f32,
-    pub material: u32,
-    pub scene: u32,
-    pub fixed: u32,
+    pub packed: u32,
+}
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Position {
+    pub grid: [i32; 3],
+    pub off: [f32; 3],
 }
 
 #[repr(C)]
@@ -37,7 +42,7 @@ pub struct SceneParams {
     pub quantum: f32,
     pub seed_lo: u32,
     pub seed_hi: u32,
-    pub pad0: u32,
+    pub external_forces: u32,
 }
 
 #[repr(C)]
@@ -54,16 +59,36 @@ pub struct SceneStatus {
 pub struct Control {
     pub paused: u32,
     pub building: u32,
-    pub pairs: u32,
-    pub capacity: u32,
-    pub needed: u32,
     pub builds: u32,
     pub particles: u32,
+    pub chunks: u32,
     pub bucket_mask: u32,
     pub gated_a: u32,
     pub gated_b: u32,
     pub gated_end: u32,
     pub templates: u32,
+}
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct Chunk {
+    pub first: u32,
+    pub count: u32,
+    pub csr: u32,
+    pub index: u32,
+    pub capacity: u32,
+    pub bond_window: u32,
+    pub block_base: u32,
+    pub block_count: u32,
+}
+
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct BondChunk {
+    pub first: u32,
+    pub count: u32,
+    pub pad0: u32,
+    pub pad1: u32,
 }
 
 #[repr(C)]
@@ -75,6 +100,7 @@ pub struct Wall {
     pub velocity: [f32; 4],
     pub travel_grid: [i32; 4],
     pub travel_off: [f32; 4],
+    pub built: [f32; 4],
     pub force: [f32; 4],
     pub moment: [f32; 4],
     pub kind: u32,
@@ -84,15 +110,15 @@ pub struct Wall {
     pub servo_target: f32,
     pub servo_gain: f32,
     pub servo_max_speed: f32,
-    pub slot_base: u32,
     pub partial_base: u32,
     pub partial_count: u32,
     pub pad0: u32,
     pub pad1: u32,
+    pub pad2: u32,
 }
 
 #[repr(C)]
-#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
 pub struct ReduceBlock {
     pub wall: u32,
     pub start: u32,
@@ -105,23 +131,28 @@ pub struct ReduceBlock {
 pub struct Bond {
     pub a: u32,
     pub b: u32,
-    pub model: u32,
-    pub scene: u32,
     pub diameter: f32,
-    pub length0: f32,
-    pub length0_q2_int: u32,
-    pub length0_q2_frac: f32,
+    pub length0_whole: u32,
+    pub length0_frac: f32,
+    pub status: u32,
+    pub events: u32,
+    pub plastic_strain: f32,
+}
+
+/// Float bit patterns, or a break record (shaders/layout.wgsl).
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct BondHistory {
+    pub d: [u32; 3],
+    pub shear: [u32; 3],
+    pub moment: [u32; 3],
 }
 
 #[repr(C)]
 #[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct BondBreak {
-    pub midpoint_grid: [i32; 4],
-    pub midpoint_off: [f32; 4],
-    pub ratio: f32,
-    pub step: u32,
-    pub mode: u32,
-    pub pad: u32,
+pub struct BondOut {
+    pub force: [f32; 3],
+    pub moment: [f32; 3],
 }
 
 /// f32 twin of scene::BondModel with its law flattened (shaders/model/bond_step.wgsl).
@@ -253,6 +284,25 @@ pub fn xyz(v: [f32; 4]) -> glam::DVec3 {
     glam::DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)
 }
 
+/// A packed 3-vector in f32.
+pub fn v3(v: glam::DVec3) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+/// A packed 3-vector in f64.
+pub fn from_v3(v: [f32; 3]) -> glam::DVec3 {
+    glam::DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)
+}
+
+/// The bits of a packed 3-vector, and back.
+pub fn bits3(v: [f32; 3]) -> [u32; 3] {
+    v.map(f32::to_bits)
+}
+
+pub fn floats3(u: [u32; 3]) -> [f32; 3] {
+    u.map(f32::from_bits)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -276,10 +326,9 @@ mod tests {
                 radius,
                 mass,
                 inertia,
-                material,
-                scene,
-                fixed
+                packed
             }),
+            fields!(Position { grid, off }),
             fields!(SceneParams {
                 gravity,
                 domain_lo,
@@ -299,7 +348,7 @@ mod tests {
                 quantum,
                 seed_lo,
                 seed_hi,
-                pad0
+                external_forces
             }),
             fields!(SceneStatus {
                 started,
@@ -310,16 +359,30 @@ mod tests {
             fields!(Control {
                 paused,
                 building,
-                pairs,
-                capacity,
-                needed,
                 builds,
                 particles,
+                chunks,
                 bucket_mask,
                 gated_a,
                 gated_b,
                 gated_end,
                 templates
+            }),
+            fields!(Chunk {
+                first,
+                count,
+                csr,
+                index,
+                capacity,
+                bond_window,
+                block_base,
+                block_count
+            }),
+            fields!(BondChunk {
+                first,
+                count,
+                pad0,
+                pad1
             }),
             fields!(Wall {
                 point_grid,
@@ -328,6 +391,7 @@ mod tests {
                 velocity,
                 travel_grid,
                 travel_off,
+                built,
                 force,
                 moment,
                 kind,
@@ -337,11 +401,11 @@ mod tests {
                 servo_target,
                 servo_gain,
                 servo_max_speed,
-                slot_base,
                 partial_base,
                 partial_count,
                 pad0,
-                pad1
+                pad1,
+                pad2
             }),
             fields!(ReduceBlock {
                 wall,
@@ -360,21 +424,15 @@ mod tests {
             fields!(Bond {
                 a,
                 b,
-                model,
-                scene,
                 diameter,
-                length0,
-                length0_q2_int,
-                length0_q2_frac
+                length0_whole,
+                length0_frac,
+                status,
+                events,
+                plastic_strain
             }),
-            fields!(BondBreak {
-                midpoint_grid,
-                midpoint_off,
-                ratio,
-                step,
-                mode,
-                pad
-            }),
+            fields!(BondHistory { d, shear, moment }),
+            fields!(BondOut { force, moment }),
             fields!(BondModel {
                 youngs,
                 poisson,

@@ -14,9 +14,10 @@
 //! (ε₃₂ = 2⁻²⁴), so 5e-5 at the peak of a 0.1 m sphere that overlaps by 5e-4 of its radius and far
 //! less for grains. tests/gpu_validation.rs measures the errors against the CPU backend.
 //!
-//! Device memory: ≈ 230 B per particle, 68 B per particle and wall (every particle has a slot per
-//! wall of its scene), 96 B per pair slot (1.5 × the pairs at upload + 1024 slots; more when a
-//! build needs them) and 216 B per bond; `device_bytes` sums what is allocated.
+//! Device memory (shaders/README.md "Memory"): about 126 B per particle, 32 B per contact
+//! candidate pair and 48 B per wall candidate (1.2 × the candidates at upload, more when a build
+//! needs them), 104 B per bond; `device_bytes` sums what is allocated. Arrays larger than the
+//! adapter binds at once are bound in chunks (pack.rs, `Plan`; shaders/README.md).
 
 pub mod buffers;
 pub mod device;
@@ -37,13 +38,15 @@ use crate::neighbours;
 use crate::scene::Scene;
 use fingerprint::fingerprint;
 use kernels::Kernels;
-use state::{capacity_for, DeviceState};
+use state::DeviceState;
 
 /// Advances scenes on one GPU device. Keeps the last batch resident between advances.
 pub struct GpuBackend {
     gpu: GpuDevice,
     kernels: Kernels,
     state: Option<DeviceState>,
+    /// What the chunk plan may use: the adapter's limits, or less (`cap_binding`).
+    limits: pack::Limits,
 }
 
 impl GpuBackend {
@@ -51,11 +54,20 @@ impl GpuBackend {
     pub fn new(preference: AdapterPreference) -> Result<Self, SolverError> {
         let gpu = GpuDevice::open(preference)?;
         let kernels = Kernels::new(&gpu)?;
+        let limits = pack::Limits::of(&gpu.limits);
         Ok(GpuBackend {
             gpu,
             kernels,
             state: None,
+            limits,
         })
+    }
+
+    /// Plans chunks as if one binding held at most `bytes`, so that a small scene is cut into
+    /// chunks the way a large one is on a small adapter (tests of the chunked path).
+    pub fn cap_binding(&mut self, bytes: u64) {
+        self.limits.binding = self.limits.binding.min(bytes);
+        self.state = None;
     }
 
     pub fn adapter(&self) -> &AdapterSummary {
@@ -79,12 +91,11 @@ impl GpuBackend {
         for scene in scenes.iter() {
             scene.validate()?;
         }
-        let domains: Vec<_> = scenes.iter().map(health::domain).collect();
+        let domains: Vec<_> = scenes.iter_mut().map(health::fixed_domain).collect();
         let mut halted = vec![false; scenes.len()];
         let mut left = vec![steps; scenes.len()];
-        let mut capacity = None;
         while steps > 0 && left.iter().zip(&halted).any(|(&l, &h)| l > 0 && !h) {
-            self.upload(scenes, capacity.take())?;
+            self.upload(scenes)?;
             let state = self.state.as_ref().expect("uploaded");
             let refs: Vec<&Scene> = scenes.iter().collect();
             state.send_settings(&self.gpu, &refs, &halted);
@@ -100,15 +111,15 @@ impl GpuBackend {
                 control,
                 status,
                 trouble,
+                chunk_slots,
             } = state.read_progress(&self.gpu)?;
-            let back = state.read_state(&self.gpu, control.pairs as usize)?;
+            state.write_back(&self.gpu, scenes, &halted, &chunk_slots)?;
             // A build renews the lists of every scene of the batch.
             let builds = (control.builds - state.builds_seen) as u64;
             for (k, scene) in scenes.iter_mut().enumerate() {
                 if halted[k] {
                     continue;
                 }
-                back.unpack(scene, &state.spans[k]);
                 scene.contacts.builds += builds;
                 scene.started = status[k].started != 0;
                 let dt = scene.dt()?;
@@ -123,8 +134,12 @@ impl GpuBackend {
             state.builds_seen = control.builds;
             state.fingerprints = scenes.iter().map(fingerprint).collect();
             if control.paused != 0 {
-                // The lists outgrew their slots: go on from this step with room to spare.
-                capacity = Some(capacity_for(control.needed as usize));
+                // A chunk's new list outgrew its buffer: build the lists on the host from this
+                // step's positions (the build the device could not finish) and upload again with
+                // room to spare.
+                for scene in scenes.iter_mut() {
+                    scene.contacts.valid = false;
+                }
                 self.state = None;
             }
         }
@@ -152,10 +167,9 @@ impl GpuBackend {
     }
 
     /// Makes the device hold `scenes`: keeps the resident state if nothing changed on the host.
-    fn upload(&mut self, scenes: &mut [Scene], capacity: Option<usize>) -> Result<(), SolverError> {
+    fn upload(&mut self, scenes: &mut [Scene]) -> Result<(), SolverError> {
         let same = self.state.as_ref().is_some_and(|s| {
-            capacity.is_none()
-                && s.fingerprints.len() == scenes.len()
+            s.fingerprints.len() == scenes.len()
                 && s.fingerprints
                     .iter()
                     .zip(scenes.iter())
@@ -165,7 +179,6 @@ impl GpuBackend {
             return Ok(());
         }
         self.state = None;
-        let mut pairs = 0;
         for scene in scenes.iter_mut() {
             let n = scene.particles.len();
             if scene.bonds.per_particle_offsets.len() != n + 1
@@ -178,15 +191,14 @@ impl GpuBackend {
                 let skin = scene.skin();
                 neighbours::rebuild(&mut scene.contacts, &scene.particles, &scene.walls, skin);
             }
-            pairs += scene.contacts.pairs.len();
         }
         let refs: Vec<&Scene> = scenes.iter().collect();
         let spans = pack::spans(&refs);
         for (scene, span) in refs.iter().zip(&spans) {
             pack::check_grid(scene, span)?;
         }
-        let capacity = capacity.unwrap_or_else(|| capacity_for(pairs));
-        let mut state = DeviceState::new(&self.gpu, &self.kernels, &refs, spans, capacity)?;
+        pack::check_counts(&refs, &spans)?;
+        let mut state = DeviceState::new(&self.gpu, &self.kernels, &refs, spans, &self.limits)?;
         state.fingerprints = scenes.iter().map(fingerprint).collect();
         self.state = Some(state);
         Ok(())
@@ -208,5 +220,152 @@ fn name_scene(e: SolverError, k: usize, many: bool) -> SolverError {
             cause,
         },
         e => e,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{BondLaw, BondModel, Interaction, Material, ParticleId, WallShape};
+    use glam::DVec3;
+
+    /// A bonded block of 12 × 12 × 6 touching spheres in a cylinder on a plate, a lid pressing down,
+    /// and random velocities that make the lists rebuild within the run.
+    fn bonded_block() -> Scene {
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new("grain", 2500.0, 1e8, 0.3).unwrap());
+        s.set_interaction(m, m, Interaction::new(0.5, 0.5, 0.0).unwrap())
+            .unwrap();
+        let model = s.add_bond_model(BondModel {
+            youngs: 1e8,
+            poisson: 0.3,
+            law: BondLaw::Elastic {
+                tensile_strength: 1e12,
+                shear_strength: 1e12,
+            },
+            damping: 0.0,
+        });
+        let (n, a, r) = (12, 1.98e-3, 1e-3);
+        let id = |i: usize, j: usize, k: usize| ParticleId(((k * n + j) * n + i) as u32);
+        let mut rng = crate::agglomerate::Rng::new(3);
+        for k in 0..6 {
+            for j in 0..n {
+                for i in 0..n {
+                    let x = DVec3::new(i as f64, j as f64, k as f64 + 0.5) * a;
+                    let p = s.add_sphere(x, r, m).unwrap();
+                    let mut u = || 4.0 * rng.next_f64() - 2.0;
+                    s.particles.velocity[p.index()] = DVec3::new(u(), u(), u());
+                }
+            }
+        }
+        for k in 0..6 {
+            for j in 0..n {
+                for i in 0..n {
+                    for (ok, other) in [
+                        (i + 1 < n, (i + 1, j, k)),
+                        (j + 1 < n, (i, j + 1, k)),
+                        (k + 1 < 6, (i, j, k + 1)),
+                    ] {
+                        if ok {
+                            s.add_bond(id(i, j, k), id(other.0, other.1, other.2), r, model)
+                                .unwrap();
+                        }
+                    }
+                }
+            }
+        }
+        let centre = DVec3::new(5.5 * a, 5.5 * a, 0.0);
+        s.add_wall(
+            WallShape::Plate {
+                point: DVec3::ZERO,
+                normal: DVec3::Z,
+                radius: None,
+            },
+            m,
+        )
+        .unwrap();
+        s.add_wall(
+            WallShape::Cylinder {
+                base: centre,
+                axis: DVec3::Z,
+                radius: 8.0 * a,
+                height: 8.0 * a,
+            },
+            m,
+        )
+        .unwrap();
+        let lid = s
+            .add_wall(
+                WallShape::Plate {
+                    point: DVec3::new(0.0, 0.0, 6.0 * a),
+                    normal: -DVec3::Z,
+                    radius: None,
+                },
+                m,
+            )
+            .unwrap();
+        s.walls[lid.index()].velocity = DVec3::new(0.0, 0.0, -0.5);
+        s.options.gravity = DVec3::new(0.0, 0.0, -9.81);
+        s.options.dt = Some(1e-6);
+        s
+    }
+
+    /// The chunked path (several slot buffers, bond windows, bond runs, wall blocks per chunk)
+    /// computes what one chunk does: the same particles, bit for bit.
+    #[test]
+    fn chunks_change_nothing_but_the_order_of_wall_sums() {
+        let gpu = |cap: Option<u64>| match GpuBackend::new(AdapterPreference::Any) {
+            Ok(mut g) => {
+                if let Some(bytes) = cap {
+                    g.cap_binding(bytes);
+                }
+                Some(g)
+            }
+            Err(e) if std::env::var("DEMBPM_REQUIRE_GPU").is_ok_and(|v| v == "1") => panic!("no GPU: {e}"),
+            Err(e) => {
+                println!("skipped, no GPU ({e})");
+                None
+            }
+        };
+        let (Some(mut one), Some(mut many)) = (gpu(None), gpu(Some(32 << 10))) else {
+            return;
+        };
+        let base = bonded_block();
+        let (mut a, mut b) = (base.clone(), base);
+        for _ in 0..4 {
+            one.advance(&mut a, 40).unwrap();
+            many.advance(&mut b, 40).unwrap();
+        }
+        let plan = |g: &GpuBackend| {
+            g.state
+                .as_ref()
+                .map(|s| (s.plan.chunks.len(), s.plan.bond_chunks.len()))
+                .unwrap()
+        };
+        println!(
+            "chunks and bond chunks: one {:?}, many {:?}; builds {}",
+            plan(&one),
+            plan(&many),
+            a.contacts.builds
+        );
+        assert_eq!(plan(&one), (1, 1));
+        assert!(plan(&many).0 > 2 && plan(&many).1 > 2, "{:?}", plan(&many));
+        assert!(a.contacts.builds > 1, "the lists were rebuilt on the device");
+        assert_eq!(a.particles.position, b.particles.position);
+        assert_eq!(a.particles.angular_velocity, b.particles.angular_velocity);
+        assert_eq!(a.contacts.pairs.j, b.contacts.pairs.j);
+        assert_eq!(a.contacts.walls.wall, b.contacts.walls.wall);
+        for (wa, wb) in a.walls.iter().zip(&b.walls) {
+            assert!(
+                (wa.force - wb.force).length() <= 1e-5 * wa.force.length(),
+                "{} vs {}",
+                wa.force,
+                wb.force
+            );
+        }
+        assert!(
+            a.walls.iter().all(|w| w.force.length() > 0.0),
+            "every wall is touched"
+        );
     }
 }

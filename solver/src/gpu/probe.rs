@@ -1,7 +1,7 @@
 //! Runs WGSL model functions on the device over arrays of test inputs, so the model agreement
 //! tests can compare each WGSL twin with its Rust function without building a scene.
 
-use super::buffers::{cast, Buffers};
+use super::buffers::{Bound, Buffers};
 use super::device::GpuDevice;
 use super::kernels::{compile, groups};
 use super::shader;
@@ -38,8 +38,8 @@ pub fn run(
     let kernels = compile(gpu, "probe", &source)?;
     let kernel = &kernels["main"];
     let mut buffers = Buffers::default();
-    buffers.create_from(gpu, "input", input)?;
-    buffers.create_zeroed::<u32>(gpu, "output", output_words)?;
+    buffers.create_from(gpu, "input", input, Bound::Whole)?;
+    buffers.create_zeroed::<u32>(gpu, "output", output_words, Bound::Whole)?;
     let group = kernel.bind(gpu, |name| buffers.binding(name))?;
     gpu.checked("running the probe", || {
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
@@ -52,6 +52,5 @@ pub fn run(
         }
         gpu.queue.submit([encoder.finish()]);
     })?;
-    let out = buffers.read(gpu, &[("output", output_words * 4)])?;
-    Ok(cast(&out[0]))
+    buffers.read(gpu, "output", 0, output_words)
 }

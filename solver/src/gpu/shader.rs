@@ -10,7 +10,7 @@ use crate::scene::FailureMode;
 pub const WORKGROUP: u32 = 64;
 /// Elements one workgroup of the prefix scan handles (each thread scans a run of four).
 pub const SCAN_BLOCK: u32 = WORKGROUP * 4;
-/// Wall slots one workgroup sums in the first level of the wall reduction.
+/// Particles whose wall slots one workgroup sums in the first level of the wall reduction.
 pub const REDUCE_CHUNK: u32 = WORKGROUP * 8;
 /// Workgroups per dispatch dimension that every WebGPU device allows; larger counts use a second
 /// dimension and the kernels linearise the index.
@@ -23,12 +23,30 @@ pub const TROUBLE_NAN: u32 = 1;
 pub const TROUBLE_SPEED: u32 = 2;
 pub const TROUBLE_DOMAIN: u32 = 4;
 
-/// Indirect-dispatch slots the device writes: the per-step contact pass and the pair-sized
-/// kernels of a list build.
-pub const ARGS_PAIRS_STEP: u32 = 0;
-pub const ARGS_PAIRS_BUILD: u32 = 1;
+/// `Particle::packed`: the material index below SCENE_SHIFT, the scene above it, FIXED_BIT.
+pub const SCENE_SHIFT: u32 = 16;
+pub const MATERIAL_MASK: u32 = (1 << SCENE_SHIFT) - 1;
+pub const FIXED_BIT: u32 = 1 << 31;
+/// Scenes a batch can hold, materials a scene can have (what `packed` has room for).
+pub const MAX_SCENES: usize = 1 << (31 - SCENE_SHIFT);
+pub const MAX_MATERIALS: usize = 1 << SCENE_SHIFT;
 
-/// Wall kinds and motions in `GpuWall`.
+/// Contact slot codes (shaders/layout.wgsl): a wall candidate, touching in the last step, and the
+/// partner particle or wall below.
+pub const SLOT_WALL: u32 = 1 << 31;
+pub const SLOT_TOUCH: u32 = 1 << 30;
+pub const SLOT_INDEX: u32 = SLOT_TOUCH - 1;
+/// Slots a wall candidate takes: its code and ξ, the force on the wall, the moment on the wall.
+pub const WALL_SLOTS: u32 = 3;
+
+/// `Bond::status`: the bond model below BOND_INTACT, and the two flags.
+pub const BOND_INTACT: u32 = 1 << 30;
+pub const BOND_EVALUATED: u32 = 1 << 31;
+pub const BOND_MODEL: u32 = BOND_INTACT - 1;
+/// Set in a `bond_list` entry when the particle is the bond's b end.
+pub const BOND_SIDE_B: u32 = 1 << 31;
+
+/// Wall kinds and motions in `Wall`.
 pub const WALL_PLATE: u32 = 0;
 pub const WALL_CYLINDER: u32 = 1;
 pub const MOTION_PRESCRIBED: u32 = 0;
@@ -96,7 +114,6 @@ pub const PASSES: &[(&str, &str)] = &[
     ),
     ("scan", include_str!("../../../shaders/pass/scan.wgsl")),
     ("contact", include_str!("../../../shaders/pass/contact.wgsl")),
-    ("wall", include_str!("../../../shaders/pass/wall.wgsl")),
     ("bond", include_str!("../../../shaders/pass/bond.wgsl")),
     ("integrate", include_str!("../../../shaders/pass/integrate.wgsl")),
     ("wall_sum", include_str!("../../../shaders/pass/wall_sum.wgsl")),
@@ -116,8 +133,17 @@ pub fn prelude() -> String {
     s += &u("TROUBLE_NAN", TROUBLE_NAN);
     s += &u("TROUBLE_SPEED", TROUBLE_SPEED);
     s += &u("TROUBLE_DOMAIN", TROUBLE_DOMAIN);
-    s += &u("ARGS_PAIRS_STEP", ARGS_PAIRS_STEP);
-    s += &u("ARGS_PAIRS_BUILD", ARGS_PAIRS_BUILD);
+    s += &u("SCENE_SHIFT", SCENE_SHIFT);
+    s += &u("MATERIAL_MASK", MATERIAL_MASK);
+    s += &u("FIXED_BIT", FIXED_BIT);
+    s += &u("SLOT_WALL", SLOT_WALL);
+    s += &u("SLOT_TOUCH", SLOT_TOUCH);
+    s += &u("SLOT_INDEX", SLOT_INDEX);
+    s += &u("WALL_SLOTS", WALL_SLOTS);
+    s += &u("BOND_INTACT", BOND_INTACT);
+    s += &u("BOND_EVALUATED", BOND_EVALUATED);
+    s += &u("BOND_MODEL", BOND_MODEL);
+    s += &u("BOND_SIDE_B", BOND_SIDE_B);
     s += &u("WALL_PLATE", WALL_PLATE);
     s += &u("WALL_CYLINDER", WALL_CYLINDER);
     s += &u("MOTION_PRESCRIBED", MOTION_PRESCRIBED);

@@ -1,20 +1,31 @@
 //! The device copy of a batch of scenes: its buffers, and the dispatches of one step in the CPU's
-//! stage order (neighbours → pair contacts → wall contacts → bonds → gather + kick + drift →
-//! wall sums → servo, wall motion, step count). Steps are recorded many at a time into one
-//! command buffer; nothing comes back to the host until `read`.
+//! stage order (neighbours → contacts → bonds → gather + kick + drift → wall sums → servo, wall
+//! motion, step count). Steps are recorded many at a time into one command buffer; nothing comes
+//! back to the host until `write_back`.
+//!
+//! Arrays larger than one binding are never bound whole (pack.rs, `Plan`): each chunk of particles
+//! has its own slot buffer, and the bond arrays are bound per dispatch as a window — the bonds of
+//! one chunk for the contacts and the gather, a run of bonds for the bond pass. The kernels that
+//! touch them run once per chunk, with the chunk's parameters in a small binding of their own.
 
-use super::buffers::{cast, Buffers};
+use super::buffers::{Bound, Buffers};
 use super::device::GpuDevice;
 use super::kernels::{groups, split_groups, Kernel, Kernels};
-use super::layout::{BondBreak, Control, SceneStatus, Wall};
-use super::pack::{totals, Columns, Readback, Settings, Span};
+use super::layout::{Bond, BondChunk, BondHistory, BondOut, Chunk, Control, Position, SceneStatus, Wall};
+use super::pack::{
+    bond_columns, chunk_bond_list, chunk_lists, log_breaks, totals, unpack_bonds, unpack_particles,
+    unpack_walls, DeviceBonds, DeviceParticles, Limits, ListBuilder, ParticleColumns, Plan, Settings, Span,
+};
 use super::scan::ScanPlan;
-use super::shader::{ARGS_PAIRS_BUILD, ARGS_PAIRS_STEP, NONE, SCAN_BLOCK};
+use super::shader::{NONE, SCAN_BLOCK};
 use crate::error::SolverError;
 use crate::scene::Scene;
+use std::mem::size_of;
 
 /// Steps recorded into one command buffer before it is submitted.
 const STEPS_PER_SUBMIT: u64 = 64;
+/// Bonds packed, uploaded and read back at a time, to bound the host's staging copies.
+const BOND_BATCH: usize = 1 << 20;
 
 enum Size {
     Direct([u32; 3]),
@@ -30,19 +41,15 @@ struct Dispatch {
 
 /// Indirect argument slots whose dispatches run only in a step that rebuilds the lists. The
 /// `plan` kernel copies each template into its slot in such a step and zeroes it otherwise.
+#[derive(Default)]
 struct Gated {
     templates: Vec<[u32; 3]>,
-    /// Slots from here on are needed only once the new list is known to fit.
-    after_count: Option<usize>,
 }
-
-/// Slots before the gated ones: ARGS_PAIRS_STEP and ARGS_PAIRS_BUILD.
-const FIXED_SLOTS: u32 = 2;
 
 impl Gated {
     fn slot(&mut self, groups: [u32; 3]) -> u32 {
         self.templates.push(groups);
-        FIXED_SLOTS + self.templates.len() as u32 - 1
+        self.templates.len() as u32 - 1
     }
 }
 
@@ -52,221 +59,311 @@ pub struct Progress {
     pub control: Control,
     pub status: Vec<SceneStatus>,
     pub trouble: Vec<[u32; 2]>,
+    /// Live slots of each chunk.
+    pub chunk_slots: Vec<u32>,
 }
 
 pub struct DeviceState {
     pub buffers: Buffers,
     pub spans: Vec<Span>,
+    pub plan: Plan,
     pub particles: usize,
-    pub bonds: usize,
     /// List builds the device had made when last read (Control::builds counts all of them).
     pub builds_seen: u32,
     /// Fingerprints of the host scenes this state was made from or last written back to.
     pub fingerprints: Vec<u64>,
+    /// Stride of the per-dispatch parameters in their uniform buffers.
+    param_stride: u64,
     dispatches: Vec<Dispatch>,
 }
 
-/// Slots of the pair lists for `needed` pairs: room to grow before the device must pause.
-pub fn capacity_for(needed: usize) -> usize {
-    needed + needed / 2 + 1024
+fn slot_buffer(c: usize) -> String {
+    format!("slots.{c}")
 }
 
 impl DeviceState {
-    /// Uploads `scenes` (contact lists valid, bond index built) with room for `capacity` pairs.
+    /// Uploads `scenes` (contact lists valid, bond index built), cut into chunks within `limits`.
     pub fn new(
         gpu: &GpuDevice,
         kernels: &Kernels,
         scenes: &[&Scene],
         spans: Vec<Span>,
-        capacity: usize,
+        limits: &Limits,
     ) -> Result<Self, SolverError> {
-        let c = Columns::new(scenes, &spans);
-        let settings = Settings::new(scenes, &spans);
+        let plan = super::pack::plan(scenes, &spans, limits)?;
+        let settings = Settings::new(scenes, &spans, &plan);
         let t = totals(&spans);
         let n = t.particles;
-        let pairs = c.pair_j.len();
-        let capacity = capacity.max(pairs);
-        let buckets = (2 * n).next_power_of_two().max(1024);
+        let chunks = plan.chunks.len();
+        let buckets = n.next_power_of_two().max(1024);
         let align = (gpu.limits.min_storage_buffer_offset_alignment as u64 / 4).max(1);
         let scan_buckets = ScanPlan::new(buckets as u64 + 1, align);
-        let scan_pairs = ScanPlan::new(n as u64 + 1, align);
-        let scan_reverse = ScanPlan::new(n as u64 + 1, align);
+        let scan_counts = ScanPlan::new(n as u64 + 1, align);
 
-        let mut gated = Gated {
-            templates: Vec::new(),
-            after_count: None,
-        };
+        let mut gated = Gated::default();
         let g_buckets = gated.slot(groups(buckets as u32 + 1));
-        let g_particles_a = gated.slot(groups(n as u32));
+        let g_particles = gated.slot(groups(n as u32));
         let scan_buckets_slots = scan_slots(&mut gated, &scan_buckets);
-        let scan_pairs_slots = scan_slots(&mut gated, &scan_pairs);
-        gated.after_count = Some(gated.templates.len());
-        let g_particles_b = gated.slot(groups(n as u32));
-        let scan_reverse_slots = scan_slots(&mut gated, &scan_reverse);
-
-        let gated_a = FIXED_SLOTS;
-        let gated_b = FIXED_SLOTS + gated.after_count.unwrap_or(0) as u32;
-        let gated_end = FIXED_SLOTS + gated.templates.len() as u32;
-        let mut args: Vec<[u32; 3]> = vec![groups(pairs as u32), [0, 1, 1]];
-        args.extend(std::iter::repeat_n([0, 1, 1], gated.templates.len()));
+        let scan_counts_slots = scan_slots(&mut gated, &scan_counts);
+        let gated_b = gated.templates.len() as u32;
+        let g_chunks: Vec<u32> = plan.chunks.iter().map(|c| gated.slot(groups(c.count))).collect();
+        let gated_end = gated.templates.len() as u32;
+        let mut args: Vec<[u32; 3]> = vec![[0, 1, 1]; gated.templates.len()];
         args.extend(gated.templates.iter().cloned());
         let control = Control {
-            paused: 0,
-            building: 0,
-            pairs: pairs as u32,
-            capacity: capacity as u32,
-            needed: 0,
-            builds: 0,
             particles: n as u32,
+            chunks: chunks as u32,
             bucket_mask: buckets as u32 - 1,
-            gated_a,
+            gated_a: 0,
             gated_b,
             gated_end,
             templates: gated_end,
+            ..Control::default()
         };
 
         let mut b = Buffers::default();
-        b.create_from(gpu, "control", &[control])?;
-        b.create_from(gpu, "rebuild_request", &[0u32])?;
-        b.create_from(gpu, "args", &args)?;
-        b.create_from(gpu, "scenes", &settings.scenes)?;
-        b.create_zeroed::<SceneStatus>(gpu, "status", scenes.len())?;
-        b.create_zeroed::<[u32; 2]>(gpu, "trouble", scenes.len())?;
-        b.create_from(gpu, "pair_constants", &settings.pair_constants)?;
-        b.create_from(gpu, "speed_limit", &settings.speed_limit)?;
-        b.create_from(gpu, "particles", &c.particles)?;
-        b.create_from(gpu, "pos_grid", &c.pos_grid)?;
-        b.create_from(gpu, "pos_off", &c.pos_off)?;
-        b.create_from(gpu, "vel", &c.vel)?;
-        b.create_from(gpu, "omega", &c.omega)?;
-        b.create_from(gpu, "external_force", &c.external_force)?;
-        b.create_from(gpu, "built", &c.built)?;
-        b.create_zeroed::<[f32; 4]>(gpu, "force", n)?;
-        b.create_zeroed::<[f32; 4]>(gpu, "torque", n)?;
-        b.create_zeroed::<f32>(gpu, "peak_overlap", n)?;
-        b.create_zeroed::<u32>(gpu, "cell_key", n)?;
-        b.create_zeroed::<u32>(gpu, "sorted", n)?;
-        b.create_zeroed::<u32>(gpu, "bucket_start", buckets + 1)?;
-        b.create_zeroed::<u32>(gpu, "bucket_fill", buckets)?;
-        b.create_from(gpu, "offsets", &c.offsets)?;
-        b.create_zeroed::<u32>(gpu, "new_offsets", n + 1)?;
-        b.create_from(gpu, "rev_offsets", &c.rev_offsets)?;
-        b.create_zeroed::<u32>(gpu, "rev_fill", n)?;
-        // Pair-slot arrays hold `capacity` slots; the host lists fill the start.
-        let slots = |v: &[u32]| {
-            let mut out = v.to_vec();
-            out.resize(capacity, 0);
-            out
-        };
-        let slots4 = |v: &[[f32; 4]]| {
-            let mut out = v.to_vec();
-            out.resize(capacity, [0.0; 4]);
-            out
-        };
-        b.create_from(gpu, "pair_i", &slots(&c.pair_i))?;
-        b.create_from(gpu, "pair_j", &slots(&c.pair_j))?;
-        b.create_from(gpu, "rev_slots", &slots(&c.rev_slots))?;
-        b.create_from(gpu, "xi", &slots4(&c.xi))?;
-        b.create_zeroed::<u32>(gpu, "new_j", capacity)?;
-        for name in ["new_xi", "force_on_j", "torque_on_i", "torque_on_j"] {
-            b.create_zeroed::<[f32; 4]>(gpu, name, capacity)?;
+        let w = Bound::Whole;
+        b.create_from(gpu, "control", &[control], w)?;
+        b.create_from(gpu, "rebuild_request", &[0u32], w)?;
+        b.create_from(gpu, "args", &args, w)?;
+        b.create_from(gpu, "scenes", &settings.scenes, w)?;
+        b.create_zeroed::<SceneStatus>(gpu, "status", scenes.len(), w)?;
+        b.create_zeroed::<[u32; 2]>(gpu, "trouble", scenes.len(), w)?;
+        b.create_from(gpu, "pair_constants", &settings.pair_constants, w)?;
+        b.create_from(gpu, "speed_limit", &settings.speed_limit, w)?;
+        b.create_from(gpu, "walls", &settings.walls, w)?;
+        b.create_from(gpu, "bond_models", &settings.bond_models, w)?;
+        b.create_from(gpu, "blocks", &plan.blocks, w)?;
+        b.create_zeroed::<[f32; 4]>(gpu, "partial_force", plan.partial_count, w)?;
+        b.create_zeroed::<[f32; 4]>(gpu, "partial_moment", plan.partial_count, w)?;
+        {
+            let c = ParticleColumns::new(scenes, &spans);
+            b.create_from(gpu, "particles", &c.particles, w)?;
+            b.create_from(gpu, "pos", &c.pos, w)?;
+            b.create_from(gpu, "vel", &c.vel, w)?;
+            b.create_from(gpu, "omega", &c.omega, w)?;
+            b.create_from(gpu, "built", &c.built, w)?;
+            b.create_from(gpu, "external_force", &c.external_force, w)?;
         }
-        b.create_from(gpu, "walls", &settings.walls)?;
-        b.create_from(gpu, "wall_slot_wall", &c.wall_slot_wall)?;
-        b.create_from(gpu, "wall_xi", &c.wall_xi)?;
-        for name in ["wall_force", "wall_moment", "wall_torque"] {
-            b.create_zeroed::<[f32; 4]>(gpu, name, c.wall_xi.len())?;
-        }
-        b.create_from(gpu, "blocks", &settings.blocks)?;
-        b.create_zeroed::<[f32; 4]>(gpu, "partial_force", settings.partials)?;
-        b.create_zeroed::<[f32; 4]>(gpu, "partial_moment", settings.partials)?;
-        b.create_from(gpu, "bond_offsets", &c.bond_offsets)?;
-        b.create_from(gpu, "bond_list", &c.bond_list)?;
-        b.create_from(gpu, "bonds", &c.bonds)?;
-        b.create_from(gpu, "bond_models", &settings.bond_models)?;
-        b.create_from(gpu, "bond_axis", &c.bond_axis)?;
-        b.create_from(gpu, "bond_shear", &c.bond_shear)?;
-        b.create_from(gpu, "bond_torsion", &c.bond_torsion)?;
-        b.create_from(gpu, "bond_bending", &c.bond_bending)?;
-        b.create_from(gpu, "bond_intact", &c.bond_intact)?;
-        b.create_from(gpu, "bond_events", &c.bond_events)?;
-        b.create_from(gpu, "bond_evaluated", &c.bond_evaluated)?;
-        for name in ["bond_force_on_a", "bond_torque_on_a", "bond_torque_on_b"] {
-            b.create_zeroed::<[f32; 4]>(gpu, name, t.bonds)?;
-        }
-        b.create_zeroed::<BondBreak>(gpu, "bond_break", t.bonds)?;
-        b.create_zeroed::<f32>(gpu, "bond_released", t.bonds)?;
-        b.create_zeroed::<u32>(gpu, "scan_buckets", scan_buckets.scratch as usize)?;
-        b.create_zeroed::<u32>(gpu, "scan_pairs", scan_pairs.scratch as usize)?;
-        b.create_zeroed::<u32>(gpu, "scan_reverse", scan_reverse.scratch as usize)?;
+        b.create_zeroed::<[f32; 3]>(gpu, "force", n, w)?;
+        b.create_zeroed::<[f32; 3]>(gpu, "torque", n, w)?;
+        b.create_zeroed::<f32>(gpu, "peak_overlap", n, w)?;
+        b.create_zeroed::<u32>(gpu, "sorted", n, w)?;
+        b.create_zeroed::<u32>(gpu, "bucket_start", buckets + 1, w)?;
+        b.create_zeroed::<u32>(gpu, "new_offsets", n + 1, w)?;
+        b.create_zeroed::<u32>(gpu, "scan_buckets", scan_buckets.scratch as usize, w)?;
+        b.create_zeroed::<u32>(gpu, "scan_counts", scan_counts.scratch as usize, w)?;
 
+        // Per chunk: its slots and CSR, its run of the bond list.
+        let mut offsets = Vec::with_capacity(n + chunks);
+        let mut bond_offsets = Vec::with_capacity(n + chunks);
+        let list_len = plan
+            .lists
+            .iter()
+            .map(|&(start, len)| start + len.max(1))
+            .max()
+            .unwrap_or(1);
+        b.create_zeroed::<u32>(gpu, "bond_list", list_len, Bound::Windows)?;
+        for (c, ch) in plan.chunks.iter().enumerate() {
+            let (slots, csr) = chunk_lists(scenes, &spans, ch);
+            let name = slot_buffer(c);
+            b.create_zeroed::<[u32; 4]>(gpu, &name, ch.capacity as usize, w)?;
+            b.write(gpu, &name, &slots);
+            offsets.extend(csr);
+            let (list, csr) = chunk_bond_list(scenes, &spans, ch);
+            b.write_at(gpu, "bond_list", plan.lists[c].0 as u64 * 4, &list);
+            bond_offsets.extend(csr);
+        }
+        b.create_from(gpu, "offsets", &offsets, w)?;
+        b.create_from(gpu, "bond_offsets", &bond_offsets, w)?;
+        b.create_zeroed::<[u32; 4]>(gpu, "slot_scratch", plan.max_capacity(), w)?;
+        b.create_from(gpu, "chunk_table", &plan.chunks, w)?;
+        b.create_from(gpu, "chunk_slots", &plan.live, w)?;
+
+        // Bonds, in batches so the host never holds all of them packed at once.
+        let nb = t.bonds;
+        b.create_zeroed::<Bond>(gpu, "bonds", nb, Bound::Windows)?;
+        b.create_zeroed::<BondHistory>(gpu, "bond_history", nb, Bound::Windows)?;
+        b.create_zeroed::<BondOut>(gpu, "bond_out", nb, Bound::Windows)?;
+        b.create_zeroed::<f32>(gpu, "bond_released", nb, Bound::Windows)?;
+        for first in (0..nb).step_by(BOND_BATCH) {
+            let (bonds, history) = bond_columns(scenes, &spans, first..(first + BOND_BATCH).min(nb));
+            b.write_at(gpu, "bonds", (first * size_of::<Bond>()) as u64, &bonds);
+            b.write_at(
+                gpu,
+                "bond_history",
+                (first * size_of::<BondHistory>()) as u64,
+                &history,
+            );
+        }
+
+        // Per-dispatch parameters, each at an offset the adapter accepts for a binding.
+        let param_stride =
+            (gpu.limits.min_storage_buffer_offset_alignment as u64).max(size_of::<Chunk>() as u64);
+        let padded = |items: Vec<&[u8]>| {
+            let mut out = vec![0u8; items.len().max(1) * param_stride as usize];
+            for (k, item) in items.iter().enumerate() {
+                out[k * param_stride as usize..][..item.len()].copy_from_slice(item);
+            }
+            out
+        };
+        b.create_from(
+            gpu,
+            "chunk_params",
+            &padded(plan.chunks.iter().map(bytemuck::bytes_of).collect()),
+            w,
+        )?;
+        b.create_from(
+            gpu,
+            "bond_chunk_params",
+            &padded(plan.bond_chunks.iter().map(bytemuck::bytes_of).collect()),
+            w,
+        )?;
+
+        let mut state = DeviceState {
+            buffers: b,
+            spans,
+            plan,
+            particles: n,
+            builds_seen: 0,
+            fingerprints: Vec::new(),
+            param_stride,
+            dispatches: Vec::new(),
+        };
+        let slots = Slots {
+            buckets: g_buckets,
+            particles: g_particles,
+            scan_buckets: scan_buckets_slots,
+            scan_counts: scan_counts_slots,
+            chunks: g_chunks,
+        };
+        state.dispatches = state.record(gpu, kernels, &scan_buckets, &scan_counts, &slots, scenes.len())?;
+        Ok(state)
+    }
+
+    /// The binding of `name` for chunk `c`: its slot buffer, its parameters, its bond window or
+    /// its run of the bond list; None for whole arrays.
+    fn chunk_binding(&self, c: usize, name: &str) -> Option<wgpu::BindingResource<'_>> {
+        let b = &self.buffers;
+        let ch = &self.plan.chunks[c];
+        let window = |elem: usize| {
+            let count = self.plan.windows[c].max(1) as u64;
+            b.range(name, ch.bond_window as u64 * elem as u64, count * elem as u64)
+        };
+        match name {
+            "slots" => b.binding(&slot_buffer(c)),
+            "chunk" => Some(b.range(
+                "chunk_params",
+                c as u64 * self.param_stride,
+                size_of::<Chunk>() as u64,
+            )),
+            "bond_list" => {
+                let (start, len) = self.plan.lists[c];
+                Some(b.range(name, start as u64 * 4, len.max(1) as u64 * 4))
+            }
+            "bonds" => Some(window(size_of::<Bond>())),
+            "bond_history" => Some(window(size_of::<BondHistory>())),
+            "bond_out" => Some(window(size_of::<BondOut>())),
+            _ => None,
+        }
+    }
+
+    /// The binding of `name` for bond chunk `c`: its run of the bond arrays or its parameters.
+    fn bond_chunk_binding(&self, c: usize, name: &str) -> Option<wgpu::BindingResource<'_>> {
+        let b = &self.buffers;
+        let bc = &self.plan.bond_chunks[c];
+        let run = |elem: usize| b.range(name, bc.first as u64 * elem as u64, bc.count as u64 * elem as u64);
+        match name {
+            "bond_chunk" => Some(b.range(
+                "bond_chunk_params",
+                c as u64 * self.param_stride,
+                size_of::<BondChunk>() as u64,
+            )),
+            "bonds" => Some(run(size_of::<Bond>())),
+            "bond_history" => Some(run(size_of::<BondHistory>())),
+            "bond_out" => Some(run(size_of::<BondOut>())),
+            "bond_released" => Some(run(size_of::<f32>())),
+            _ => None,
+        }
+    }
+
+    fn record(
+        &self,
+        gpu: &GpuDevice,
+        kernels: &Kernels,
+        scan_buckets: &ScanPlan,
+        scan_counts: &ScanPlan,
+        slots: &Slots,
+        scenes: usize,
+    ) -> Result<Vec<Dispatch>, SolverError> {
+        let n = self.particles as u32;
         let mut d = Recorder {
             gpu,
             kernels,
-            buffers: &b,
+            buffers: &self.buffers,
             list: Vec::new(),
         };
-        let one = Size::Direct([1, 1, 1]);
-        let per_particle = Size::Direct(groups(n as u32));
-        d.add("neighbours", "check_moved", per_particle)?;
-        d.add("neighbours", "plan", one)?;
-        d.add("neighbours", "clear_buckets", Size::Indirect(g_buckets))?;
-        d.add("neighbours", "cell_hash", Size::Indirect(g_particles_a))?;
-        d.scan("bucket_start", "scan_buckets", &scan_buckets, &scan_buckets_slots)?;
-        d.add("neighbours", "scatter", Size::Indirect(g_particles_a))?;
-        d.add("neighbours", "count_pairs", Size::Indirect(g_particles_a))?;
-        d.scan("new_offsets", "scan_pairs", &scan_pairs, &scan_pairs_slots)?;
-        d.add("neighbours", "plan_pairs", Size::Direct([1, 1, 1]))?;
-        d.add("neighbours", "fill_pairs", Size::Indirect(g_particles_b))?;
-        d.add("neighbours", "count_reverse", Size::Indirect(ARGS_PAIRS_BUILD))?;
-        d.scan("rev_offsets", "scan_reverse", &scan_reverse, &scan_reverse_slots)?;
-        d.add("neighbours", "fill_reverse", Size::Indirect(ARGS_PAIRS_BUILD))?;
-        d.add("neighbours", "commit", Size::Indirect(g_particles_b))?;
-        d.add("contact", "pairs", Size::Indirect(ARGS_PAIRS_STEP))?;
-        if !c.wall_slot_wall.is_empty() {
-            d.add(
-                "wall",
-                "slots",
-                Size::Direct(groups(c.wall_slot_wall.len() as u32)),
-            )?;
+        let whole = |_: &str| None;
+        let one = || Size::Direct([1, 1, 1]);
+        d.add("neighbours", "check_moved", Size::Direct(groups(n)), whole)?;
+        d.add("neighbours", "plan", one(), whole)?;
+        d.add(
+            "neighbours",
+            "clear_buckets",
+            Size::Indirect(slots.buckets),
+            whole,
+        )?;
+        d.add("neighbours", "cell_hash", Size::Indirect(slots.particles), whole)?;
+        d.scan("bucket_start", "scan_buckets", scan_buckets, &slots.scan_buckets)?;
+        d.add("neighbours", "scatter", Size::Indirect(slots.particles), whole)?;
+        d.add("neighbours", "count", Size::Indirect(slots.particles), whole)?;
+        d.scan("new_offsets", "scan_counts", scan_counts, &slots.scan_counts)?;
+        d.add("neighbours", "plan_slots", one(), whole)?;
+        for (c, &g) in slots.chunks.iter().enumerate() {
+            d.add("neighbours", "fill", Size::Indirect(g), |name| {
+                self.chunk_binding(c, name)
+            })?;
+            d.add("neighbours", "commit", Size::Indirect(g), |name| {
+                self.chunk_binding(c, name)
+            })?;
         }
-        if t.bonds > 0 {
-            d.add("bond", "bonds_step", Size::Direct(groups(t.bonds as u32)))?;
+        for (c, ch) in self.plan.chunks.iter().enumerate() {
+            d.add("contact", "contacts", Size::Direct(groups(ch.count)), |name| {
+                self.chunk_binding(c, name)
+            })?;
         }
-        d.add("integrate", "step", Size::Direct(groups(n as u32)))?;
-        if !settings.walls.is_empty() {
-            if !settings.blocks.is_empty() {
-                d.add(
-                    "wall_sum",
-                    "sum_blocks",
-                    Size::Direct(split_groups(settings.blocks.len() as u32)),
-                )?;
+        for c in 0..self.plan.bond_chunks.len() {
+            let count = self.plan.bond_chunks[c].count;
+            d.add("bond", "bonds_step", Size::Direct(groups(count)), |name| {
+                self.bond_chunk_binding(c, name)
+            })?;
+        }
+        for (c, ch) in self.plan.chunks.iter().enumerate() {
+            d.add("integrate", "step", Size::Direct(groups(ch.count)), |name| {
+                self.chunk_binding(c, name)
+            })?;
+        }
+        if self.plan.partials.iter().any(|&(_, count)| count > 0) {
+            for (c, ch) in self.plan.chunks.iter().enumerate() {
+                if ch.block_count > 0 {
+                    let size = Size::Direct(split_groups(ch.block_count));
+                    d.add("wall_sum", "sum_blocks", size, |name| self.chunk_binding(c, name))?;
+                }
             }
-            d.add(
-                "wall_sum",
-                "sum_walls",
-                Size::Direct(split_groups(settings.walls.len() as u32)),
-            )?;
         }
-        d.add("step_end", "finish", Size::Direct(groups(scenes.len() as u32)))?;
-        let dispatches = d.list;
-
-        Ok(DeviceState {
-            buffers: b,
-            spans,
-            particles: n,
-            bonds: t.bonds,
-            builds_seen: 0,
-            fingerprints: Vec::new(),
-            dispatches,
-        })
+        if !self.plan.partials.is_empty() {
+            let size = Size::Direct(split_groups(self.plan.partials.len() as u32));
+            d.add("wall_sum", "sum_walls", size, whole)?;
+        }
+        d.add("step_end", "finish", Size::Direct(groups(scenes as u32)), whole)?;
+        Ok(d.list)
     }
 
     /// Sends the small per-advance data (parameters, material tables, walls) and resets the
     /// per-advance progress of every scene.
     /// Scenes marked in `halted` stay stopped (they failed a health check earlier in the advance).
     pub fn send_settings(&self, gpu: &GpuDevice, scenes: &[&Scene], halted: &[bool]) {
-        let settings = Settings::new(scenes, &self.spans);
+        let settings = Settings::new(scenes, &self.spans, &self.plan);
         let b = &self.buffers;
         b.write(gpu, "scenes", &settings.scenes);
         b.write(gpu, "pair_constants", &settings.pair_constants);
@@ -324,109 +421,127 @@ impl DeviceState {
         Ok(())
     }
 
-    /// Control block, per-scene status and trouble words.
+    /// Control block, per-scene status and trouble words, per-chunk slot counts.
     pub fn read_progress(&self, gpu: &GpuDevice) -> Result<Progress, SolverError> {
+        let b = &self.buffers;
         let k = self.spans.len();
-        let out = self.buffers.read(
-            gpu,
-            &[
-                ("control", std::mem::size_of::<Control>()),
-                ("status", k * std::mem::size_of::<SceneStatus>()),
-                ("trouble", k * 8),
-            ],
-        )?;
         Ok(Progress {
-            control: cast::<Control>(&out[0])[0],
-            status: cast(&out[1]),
-            trouble: cast(&out[2]),
+            control: b.read::<Control>(gpu, "control", 0, 1)?[0],
+            status: b.read(gpu, "status", 0, k)?,
+            trouble: b.read(gpu, "trouble", 0, k)?,
+            chunk_slots: b.read(gpu, "chunk_slots", 0, self.plan.chunks.len())?,
         })
     }
 
-    /// Everything the host scenes need, for `pairs` live pair slots.
-    pub fn read_state(&self, gpu: &GpuDevice, pairs: usize) -> Result<Readback, SolverError> {
+    /// Writes the device state into the host scenes, except those marked in `skip`: particles,
+    /// walls, contact lists in the CPU's format, and bonds with this advance's breaks logged.
+    /// `live` holds each chunk's slot count.
+    pub fn write_back(
+        &self,
+        gpu: &GpuDevice,
+        scenes: &mut [Scene],
+        skip: &[bool],
+        live: &[u32],
+    ) -> Result<(), SolverError> {
+        let b = &self.buffers;
         let n = self.particles;
-        let t = totals(&self.spans);
-        let slots = t.wall_slot_base;
-        let nb = self.bonds;
-        let v = 16;
-        let names: Vec<(&str, usize)> = vec![
-            ("pos_grid", n * v),
-            ("pos_off", n * v),
-            ("vel", n * v),
-            ("omega", n * v),
-            ("force", n * v),
-            ("torque", n * v),
-            ("built", n * v),
-            ("peak_overlap", n * 4),
-            ("walls", t.walls * std::mem::size_of::<Wall>()),
-            ("wall_xi", slots * v),
-            ("wall_force", slots * v),
-            ("wall_moment", slots * v),
-            ("wall_torque", slots * v),
-            ("offsets", (n + 1) * 4),
-            ("pair_j", pairs * 4),
-            ("xi", pairs * v),
-            ("force_on_j", pairs * v),
-            ("torque_on_i", pairs * v),
-            ("torque_on_j", pairs * v),
-            ("rev_offsets", (n + 1) * 4),
-            ("rev_slots", pairs * 4),
-            ("bond_axis", nb * v),
-            ("bond_shear", nb * v),
-            ("bond_torsion", nb * v),
-            ("bond_bending", nb * v),
-            ("bond_intact", nb * 4),
-            ("bond_events", nb * 4),
-            ("bond_evaluated", nb * 4),
-            ("bond_force_on_a", nb * v),
-            ("bond_torque_on_a", nb * v),
-            ("bond_torque_on_b", nb * v),
-            ("bond_break", nb * std::mem::size_of::<BondBreak>()),
-            ("bond_released", nb * 4),
-        ];
-        let mut out = self.buffers.read(gpu, &names)?.into_iter();
-        let mut next = || out.next().expect("one result per request");
-        Ok(Readback {
-            pos_grid: cast(&next()),
-            pos_off: cast(&next()),
-            vel: cast(&next()),
-            omega: cast(&next()),
-            force: cast(&next()),
-            torque: cast(&next()),
-            built: cast(&next()),
-            peak_overlap: cast(&next()),
-            walls: cast(&next()),
-            wall_xi: cast(&next()),
-            wall_force: cast(&next()),
-            wall_moment: cast(&next()),
-            wall_torque: cast(&next()),
-            offsets: cast(&next()),
-            pair_j: cast(&next()),
-            xi: cast(&next()),
-            force_on_j: cast(&next()),
-            torque_on_i: cast(&next()),
-            torque_on_j: cast(&next()),
-            rev_offsets: cast(&next()),
-            rev_slots: cast(&next()),
-            bond_axis: cast(&next()),
-            bond_shear: cast(&next()),
-            bond_torsion: cast(&next()),
-            bond_bending: cast(&next()),
-            bond_intact: cast(&next()),
-            bond_events: cast(&next()),
-            bond_evaluated: cast(&next()),
-            bond_force_on_a: cast(&next()),
-            bond_torque_on_a: cast(&next()),
-            bond_torque_on_b: cast(&next()),
-            bond_break: cast(&next()),
-            bond_released: cast(&next()),
-        })
+        let pos: Vec<Position> = b.read(gpu, "pos", 0, n)?;
+        let vel: Vec<[f32; 3]> = b.read(gpu, "vel", 0, n)?;
+        let omega: Vec<[f32; 3]> = b.read(gpu, "omega", 0, n)?;
+        let force: Vec<[f32; 3]> = b.read(gpu, "force", 0, n)?;
+        let torque: Vec<[f32; 3]> = b.read(gpu, "torque", 0, n)?;
+        let built: Vec<[f32; 3]> = b.read(gpu, "built", 0, n)?;
+        let peak: Vec<f32> = b.read(gpu, "peak_overlap", 0, n)?;
+        let walls: Vec<Wall> = b.read(gpu, "walls", 0, totals(&self.spans).walls)?;
+        for (k, (scene, span)) in scenes.iter_mut().zip(&self.spans).enumerate() {
+            if skip[k] {
+                continue;
+            }
+            let r = span.particle_base..span.particle_base + span.particles;
+            let d = DeviceParticles {
+                pos: &pos[r.clone()],
+                vel: &vel[r.clone()],
+                omega: &omega[r.clone()],
+                force: &force[r.clone()],
+                torque: &torque[r.clone()],
+                built: &built[r.clone()],
+                peak_overlap: &peak[r],
+            };
+            unpack_particles(scene, span, &d);
+            unpack_walls(scene, span, &walls[span.wall_base..span.wall_base + span.walls]);
+        }
+        drop((pos, vel, omega, force, torque, built, peak));
+
+        let offsets: Vec<u32> = b.read(gpu, "offsets", 0, n + self.plan.chunks.len())?;
+        let mut lists: Vec<ListBuilder> = self.spans.iter().map(|s| ListBuilder::new(s.particles)).collect();
+        let mut scene_of = 0;
+        for (c, ch) in self.plan.chunks.iter().enumerate() {
+            let slots: Vec<[u32; 4]> = b.read(gpu, &slot_buffer(c), 0, live[c] as usize)?;
+            for local in 0..ch.count as usize {
+                let g = ch.first as usize + local;
+                while g >= self.spans[scene_of].particle_base + self.spans[scene_of].particles {
+                    scene_of += 1;
+                }
+                if skip[scene_of] {
+                    continue;
+                }
+                let at = ch.csr as usize + local;
+                let span = &self.spans[scene_of];
+                lists[scene_of].push(
+                    span,
+                    g - span.particle_base,
+                    &slots[offsets[at] as usize..offsets[at + 1] as usize],
+                );
+            }
+        }
+        for (k, (scene, list)) in scenes.iter_mut().zip(lists).enumerate() {
+            if skip[k] {
+                continue;
+            }
+            let c = &mut scene.contacts;
+            (c.pairs, c.walls) = list.finish(self.spans[k].particles);
+            c.valid = true;
+        }
+
+        let mut breaks: Vec<Vec<_>> = vec![Vec::new(); scenes.len()];
+        for (k, (scene, span)) in scenes.iter_mut().zip(&self.spans).enumerate() {
+            if skip[k] {
+                continue;
+            }
+            for first in (0..span.bonds).step_by(BOND_BATCH) {
+                let local = first..(first + BOND_BATCH).min(span.bonds);
+                let (g, len) = (span.bond_base + first, local.len());
+                let d = DeviceBonds {
+                    bonds: &b.read(gpu, "bonds", g, len)?,
+                    history: &b.read(gpu, "bond_history", g, len)?,
+                    out: &b.read(gpu, "bond_out", g, len)?,
+                    released: &b.read(gpu, "bond_released", g, len)?,
+                };
+                unpack_bonds(scene, span, local, &d, &mut breaks[k]);
+            }
+        }
+        for (k, (scene, list)) in scenes.iter_mut().zip(breaks).enumerate() {
+            if !skip[k] {
+                log_breaks(scene, list);
+            }
+        }
+        Ok(())
     }
 
     /// Bytes this state holds on the device.
     pub fn bytes(&self) -> u64 {
         self.buffers.bytes()
     }
+}
+
+/// The gated indirect slots of the list build.
+struct Slots {
+    buckets: u32,
+    particles: u32,
+    scan_buckets: (Vec<u32>, Vec<u32>),
+    scan_counts: (Vec<u32>, Vec<u32>),
+    /// Per chunk: fill and commit.
+    chunks: Vec<u32>,
 }
 
 /// Gated slots of one scan: (scan_blocks per scanned level, add_offsets per level that gets one).
@@ -451,7 +566,7 @@ struct Recorder<'a> {
     list: Vec<Dispatch>,
 }
 
-impl Recorder<'_> {
+impl<'a> Recorder<'a> {
     fn push(&mut self, kernel: &Kernel, group: wgpu::BindGroup, size: Size) {
         self.list.push(Dispatch {
             pipeline: kernel.pipeline.clone(),
@@ -460,9 +575,21 @@ impl Recorder<'_> {
         });
     }
 
-    fn add(&mut self, pass: &str, entry: &str, size: Size) -> Result<(), SolverError> {
+    /// One dispatch of `pass::entry`; `special` binds what is particular to it, the rest are the
+    /// whole buffers of the same names.
+    fn add<'b>(
+        &mut self,
+        pass: &str,
+        entry: &str,
+        size: Size,
+        special: impl Fn(&str) -> Option<wgpu::BindingResource<'b>>,
+    ) -> Result<(), SolverError>
+    where
+        'a: 'b,
+    {
         let kernel = self.kernels.get(pass, entry);
-        let group = kernel.bind(self.gpu, |name| self.buffers.binding(name))?;
+        let buffers = self.buffers;
+        let group = kernel.bind(self.gpu, |name| special(name).or_else(|| buffers.binding(name)))?;
         self.push(kernel, group, size);
         Ok(())
     }

@@ -134,7 +134,7 @@ fn with_history(mut new: PairList, old: &PairList) -> PairList {
 }
 
 /// For each particle, the slots where it is the upper index j, ascending.
-fn index_reverse(list: &mut PairList, n: usize) {
+pub(crate) fn index_reverse(list: &mut PairList, n: usize) {
     let mut offsets = vec![0u32; n + 1];
     for &j in &list.j {
         offsets[j as usize + 1] += 1;

@@ -142,17 +142,25 @@ pub struct MptRun {
     initial_bonds: usize,
 }
 
+/// A bed as placed, before it settles: the agglomerates at random in the cylinder on the bottom
+/// plate, the punch above them, gravity and Δt set.
+pub struct MptBed {
+    pub scene: Scene,
+    pub bottom: WallId,
+    pub punch: WallId,
+    /// Height of the punch [m].
+    pub punch_height: f64,
+}
+
 impl MptRun {
-    /// Places, settles and prepares the bed; the punch is ready to move. `advance` runs steps on
-    /// the chosen backend.
-    pub fn new(
+    /// Places the bed without settling it (what `new` starts from).
+    pub fn place(
         mut base: Scene,
         agg: &Agglomerate,
         materials: &AgglomerateMaterials,
         wall_material: MaterialId,
-        config: MptConfig,
-        advance: &mut dyn FnMut(&mut Scene, u64) -> Result<(), SolverError>,
-    ) -> Result<Self, SolverError> {
+        config: &MptConfig,
+    ) -> Result<MptBed, SolverError> {
         config.validate()?;
         let rb = agg.bounding_radius();
         let rc = 0.5 * config.cylinder_diameter;
@@ -192,12 +200,37 @@ impl MptRun {
             base.options.gravity = DVec3::new(0.0, 0.0, -9.81);
         }
         base.options.dt = Some(config.dt_safety * timestep::advise(&base).critical);
+        Ok(MptBed {
+            scene: base,
+            bottom,
+            punch,
+            punch_height: 2.0 * top,
+        })
+    }
+
+    /// Places, settles and prepares the bed; the punch is ready to move. `advance` runs steps on
+    /// the chosen backend.
+    pub fn new(
+        base: Scene,
+        agg: &Agglomerate,
+        materials: &AgglomerateMaterials,
+        wall_material: MaterialId,
+        config: MptConfig,
+        advance: &mut dyn FnMut(&mut Scene, u64) -> Result<(), SolverError>,
+    ) -> Result<Self, SolverError> {
+        let MptBed {
+            scene: mut base,
+            bottom,
+            punch,
+            punch_height,
+        } = Self::place(base, agg, materials, wall_material, &config)?;
+        let rc = 0.5 * config.cylinder_diameter;
         settle(&mut base, &config, advance)?;
         let bed_height = (0..base.particles.len())
             .map(|i| base.particles.position[i].z + base.particles.radius[i])
             .fold(0.0, f64::max);
         let punch_wall = &mut base.walls[punch.index()];
-        punch_wall.translate(DVec3::new(0.0, 0.0, bed_height - 2.0 * top));
+        punch_wall.translate(DVec3::new(0.0, 0.0, bed_height - punch_height));
         punch_wall.displacement = DVec3::ZERO;
         punch_wall.velocity = DVec3::new(0.0, 0.0, -config.speed);
         base.contacts.valid = false;

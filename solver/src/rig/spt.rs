@@ -190,13 +190,14 @@ impl SptRun {
             plate_material,
         )?;
         base.walls[top.index()].velocity = DVec3::new(0.0, 0.0, -config.speed);
-        // Fragments leave the plates sideways after the break: the health domain reaches five
-        // diameters out, but not far below the lower plate or above the upper one.
+        // Fragments fly off sideways after the break (at up to a few m/s, tens of diameters over
+        // a test): the health domain reaches 50 diameters out and up, but only one diameter below
+        // the lower plate, where a particle can only arrive by passing through it.
         if base.options.domain.is_none() {
-            let reach = 5.0 * agg.diameter;
+            let reach = 50.0 * agg.diameter;
             base.options.domain = Some((
                 DVec3::new(-reach, -reach, -agg.diameter),
-                DVec3::new(reach, reach, top_point.z + agg.diameter),
+                DVec3::new(reach, reach, top_point.z + reach),
             ));
         }
         let advice = timestep::advise(&base);
