@@ -2,11 +2,10 @@
 //! plate (the peers' bonded-lattice scene), timed per bond-step.
 
 use super::lattice::{self, SPACING};
-use super::report::{machine, summary, Figures};
+use super::report::{machine, summary, timed_runs, Figures};
 use super::BenchArgs;
 use dembpm_solver::scene::{BondLaw, BondModel, ParticleId, Scene, WallShape};
 use dembpm_solver::DVec3;
-use std::time::Instant;
 
 /// Bond stiffness of the peer scene: k_n = 1e4 N/m, k_t = k_n/2, for d_b = 2 mm and L₀ = 2.05 mm:
 /// E_b = k_n L₀ / A, and ν_b = 0 gives G_b = E_b/2.
@@ -74,20 +73,7 @@ fn bonded_lattice(args: &BenchArgs, n: usize) -> Result<Scene, String> {
 pub fn run(args: &BenchArgs, n: usize) -> Result<Figures, String> {
     let (mut backend, threads) = args.backend()?;
     let start = bonded_lattice(args, n)?;
-    let mut walls = Vec::new();
-    let mut last = start.clone();
-    for _ in 0..args.repeats.max(1) {
-        let mut s = start.clone();
-        backend
-            .advance(&mut s, args.warm_steps())
-            .map_err(|e| e.to_string())?;
-        let t0 = Instant::now();
-        backend
-            .advance(&mut s, args.timed_steps())
-            .map_err(|e| e.to_string())?;
-        walls.push(t0.elapsed().as_secs_f64());
-        last = s;
-    }
+    let (walls, last) = timed_runs(backend.as_mut(), &start, args)?;
     let (np, nb) = (last.particles.len(), last.bonds.intact_count());
     if args.result_line {
         println!(

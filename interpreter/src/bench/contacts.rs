@@ -1,12 +1,11 @@
 //! The `contacts` case: a settled box of Hertz–Mindlin spheres, timed per particle-step.
 
 use super::lattice::{self, SplitMix};
-use super::report::{machine, summary, Figures};
+use super::report::{machine, summary, timed_runs, Figures};
 use super::BenchArgs;
 use dembpm_solver::backend::Backend;
 use dembpm_solver::scene::Scene;
 use dembpm_solver::DVec3;
-use std::time::Instant;
 
 /// Steps to settle the lattice when no packing is given. Local damping speeds the settling up;
 /// it is switched off again before timing.
@@ -54,20 +53,7 @@ fn settled_scene(args: &BenchArgs, n: usize, backend: &mut dyn Backend) -> Resul
 pub fn run(args: &BenchArgs, n: usize) -> Result<Figures, String> {
     let (mut backend, threads) = args.backend()?;
     let settled = settled_scene(args, n, backend.as_mut())?;
-    let mut walls = Vec::new();
-    let mut last = settled.clone();
-    for _ in 0..args.repeats.max(1) {
-        let mut s = settled.clone();
-        backend
-            .advance(&mut s, args.warm_steps())
-            .map_err(|e| e.to_string())?;
-        let t0 = Instant::now();
-        backend
-            .advance(&mut s, args.timed_steps())
-            .map_err(|e| e.to_string())?;
-        walls.push(t0.elapsed().as_secs_f64());
-        last = s;
-    }
+    let (walls, last) = timed_runs(backend.as_mut(), &settled, args)?;
     let np = last.particles.len();
     let contacts = last.contacts.pairs.contact_count();
     if args.result_line {

@@ -81,3 +81,27 @@ pub fn machine() -> String {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     )
 }
+
+/// Times `args.repeats` runs of `start`, each a fresh copy with its own warm-up; returns the timed
+/// wall times and the scene of the last run.
+pub fn timed_runs(
+    backend: &mut dyn dembpm_solver::backend::Backend,
+    start: &dembpm_solver::scene::Scene,
+    args: &super::BenchArgs,
+) -> Result<(Vec<f64>, dembpm_solver::scene::Scene), String> {
+    let mut walls = Vec::new();
+    let mut last = start.clone();
+    for _ in 0..args.repeats.max(1) {
+        let mut s = start.clone();
+        backend
+            .advance(&mut s, args.warm_steps())
+            .map_err(|e| e.to_string())?;
+        let t0 = std::time::Instant::now();
+        backend
+            .advance(&mut s, args.timed_steps())
+            .map_err(|e| e.to_string())?;
+        walls.push(t0.elapsed().as_secs_f64());
+        last = s;
+    }
+    Ok((walls, last))
+}
