@@ -12,7 +12,7 @@ mod bond_pair;
 use bond_pair::*;
 use dembpm_solver::cpu::CpuBackend;
 use dembpm_solver::model::counter_rng::uniform;
-use dembpm_solver::scene::{BondLaw, BreakRecord, FailureMode};
+use dembpm_solver::scene::{BondLaw, BreakRecord, CrackLimits, ElasticLimits, FailureMode, PlasticLimits};
 use glam::DVec3;
 
 const DT: f64 = 1e-8;
@@ -62,10 +62,10 @@ fn stays_broken(mut s: Pair) {
 fn elastic_bond_breaks_in_tension_at_sigma_max_a() {
     let c = closed();
     let sigma_max = 5e6;
-    let law = BondLaw::Elastic {
+    let law = BondLaw::Elastic(ElasticLimits {
         tensile_strength: sigma_max,
         shear_strength: 1e30,
-    };
+    });
     // σ_max A is reached at Δu = 1e-5 m: ~1000 steps.
     let speed = 1e-5 / (1000.37 * DT);
     let limit = sigma_max * c.area;
@@ -94,10 +94,10 @@ fn elastic_bond_breaks_in_tension_at_sigma_max_a() {
 fn elastic_bond_breaks_in_bending_at_sigma_max_i_over_r() {
     let c = closed();
     let sigma_max = 5e6;
-    let law = BondLaw::Elastic {
+    let law = BondLaw::Elastic(ElasticLimits {
         tensile_strength: sigma_max,
         shear_strength: 1e30,
-    };
+    });
     let limit = sigma_max * c.inertia / (0.5 * D_B);
     let rate = limit / c.k_bend / (1000.37 * DT);
     let (s, rec) = ramp_to_break(law, DVec3::ZERO, rate * DVec3::Z, c.k_bend * rate, limit);
@@ -111,10 +111,10 @@ fn elastic_bond_breaks_in_shear_at_tau_max_a() {
     let c = closed();
     // A small τ_max keeps the shear ramp at δ/L ≈ 1e-4, where the linear theory holds to 1e-8.
     let tau_max = 4e4;
-    let law = BondLaw::Elastic {
+    let law = BondLaw::Elastic(ElasticLimits {
         tensile_strength: 1e30,
         shear_strength: tau_max,
-    };
+    });
     let limit = tau_max * c.area;
     let speed = limit / c.k_t / (1000.37 * DT);
     let (s, rec) = ramp_to_break(
@@ -133,10 +133,10 @@ fn elastic_bond_breaks_in_shear_at_tau_max_a() {
 fn elastic_bond_breaks_in_torsion_at_tau_max_j_over_r() {
     let c = closed();
     let tau_max = 5e6;
-    let law = BondLaw::Elastic {
+    let law = BondLaw::Elastic(ElasticLimits {
         tensile_strength: 1e30,
         shear_strength: tau_max,
-    };
+    });
     let limit = tau_max * c.polar / (0.5 * D_B);
     let rate = limit / c.k_tor / (1000.37 * DT);
     let (s, rec) = ramp_to_break(law, DVec3::ZERO, rate * DVec3::X, c.k_tor * rate, limit);
@@ -148,13 +148,13 @@ fn elastic_bond_breaks_in_torsion_at_tau_max_j_over_r() {
 const YIELD: f64 = 2e6;
 
 fn elastoplastic() -> BondLaw {
-    BondLaw::Elastoplastic {
+    BondLaw::Elastoplastic(PlasticLimits {
         yield_stress: YIELD,
         compression_ratio: 1.5,
         breakage_strain: 5e-3,
         compression_breakage_strain: Some(4e-3),
         shear_cap: false,
-    }
+    })
 }
 
 #[test]
@@ -193,13 +193,13 @@ fn elastoplastic_bond_flows_at_yield_and_breaks_at_the_breakage_strain() {
 }
 
 fn microcracking(shear_yield_stress: f64) -> BondLaw {
-    BondLaw::Microcracking {
+    BondLaw::Microcracking(CrackLimits {
         yield_stress: 0.5e6,
         compression_ratio: 1.0,
         shear_yield_stress,
         weakening: 0.9,
         breakage_strain: 5e-3,
-    }
+    })
 }
 
 /// Displacement of q per step in the micro-cracking ramps [m]; its stress increment E_b·RAMP/L₀

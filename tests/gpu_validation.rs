@@ -632,16 +632,16 @@ fn ramp_on_both(
 fn elastic_bond_breaks_in_the_same_step_on_gpu() {
     // Each mode ramped alone to its strength (the ramps of bonds_breakage.rs: the limit falls 0.37
     // of a step past a step, far more than f32 moves it): the same step, mode and ratio.
-    use dembpm_solver::scene::BondLaw;
+    use dembpm_solver::scene::{BondLaw, ElasticLimits};
     let Some(mut gpu) = gpu_support::gpu_backend("bond breakage") else {
         return;
     };
     let c = bond_pair::closed();
     let (sigma, tau) = (5e6, 3e6);
-    let law = BondLaw::Elastic {
+    let law = BondLaw::Elastic(ElasticLimits {
         tensile_strength: sigma,
         shear_strength: tau,
-    };
+    });
     let per = 1000.37 * BOND_DT;
     let r = 0.5 * bond_pair::D_B;
     let ramps = [
@@ -696,17 +696,17 @@ fn microcracks_match_the_cpu_on_gpu() {
     // cracks in the same steps on both backends (U is drawn bit for bit alike; a crack decision
     // could differ only within f32 round-off of the yield stress, ~1 Pa against 5 kPa per step),
     // the same break, and the released energy within the bond gate.
-    use dembpm_solver::scene::BondLaw;
+    use dembpm_solver::scene::{BondLaw, CrackLimits};
     let Some(mut gpu) = gpu_support::gpu_backend("micro-cracks") else {
         return;
     };
-    let law = BondLaw::Microcracking {
+    let law = BondLaw::Microcracking(CrackLimits {
         yield_stress: 0.5e6,
         compression_ratio: 1.0,
         shear_yield_stress: f64::INFINITY,
         weakening: 0.9,
         breakage_strain: 5e-3,
-    };
+    });
     let ramp = 1.0037e-8;
     let steps = (5e-3 * bond_pair::L0 / ramp) as u64 + 3;
     let (pairs, hist) = ramp_on_both(&mut gpu, law, 1234, DVec3::X * ramp / BOND_DT, DVec3::ZERO, steps);

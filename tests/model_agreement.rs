@@ -1126,7 +1126,7 @@ fn probe(k: u32) {{
 fn bond_step_agrees() {
     use dembpm_solver::gpu::layout::BondModel as DeviceModel;
     use dembpm_solver::model::bond_step::{bond_step, BondEnds, BondState};
-    use dembpm_solver::scene::{BondLaw, BondModel};
+    use dembpm_solver::scene::{BondLaw, BondModel, CrackLimits, ElasticLimits, PlasticLimits};
     let Some(gpu) = device("bond_step_agrees") else {
         return;
     };
@@ -1144,24 +1144,24 @@ fn bond_step_agrees() {
     for k in 0..RANDOM_CASES {
         let y = 1e6;
         let law = match k % 3 {
-            0 => BondLaw::Elastic {
+            0 => BondLaw::Elastic(ElasticLimits {
                 tensile_strength: 5e6,
                 shear_strength: 3e6,
-            },
-            1 => BondLaw::Elastoplastic {
+            }),
+            1 => BondLaw::Elastoplastic(PlasticLimits {
                 yield_stress: y,
                 compression_ratio: 1.5,
                 breakage_strain: 3e-3,
                 compression_breakage_strain: Some(4e-3),
                 shear_cap: k % 2 == 0,
-            },
-            _ => BondLaw::Microcracking {
+            }),
+            _ => BondLaw::Microcracking(CrackLimits {
                 yield_stress: y,
                 compression_ratio: 1.0,
                 shear_yield_stress: 0.8e6,
                 weakening: 0.8,
                 breakage_strain: 3e-3,
-            },
+            }),
         };
         let b = BondInputs::random(&mut rng);
         let model = BondModel {
@@ -1226,19 +1226,28 @@ fn bond_step_agrees() {
             .into_iter()
             .for_each(|x| input.f(x as f64));
         input.u(dm.law);
+        let (el, pl, cr) = (dm.elastic, dm.elastoplastic, dm.microcracking);
+        [el.tensile_strength, el.shear_strength]
+            .into_iter()
+            .for_each(|x| input.f(x as f64));
         [
-            dm.tensile_strength,
-            dm.shear_strength,
-            dm.yield_stress,
-            dm.compression_ratio,
-            dm.shear_yield_stress,
-            dm.weakening,
-            dm.breakage_strain,
-            dm.compression_breakage_strain,
+            pl.yield_stress,
+            pl.compression_ratio,
+            pl.breakage_strain,
+            pl.compression_breakage_strain,
         ]
         .into_iter()
         .for_each(|x| input.f(x as f64));
-        input.u(dm.shear_cap);
+        input.u(pl.shear_cap);
+        [
+            cr.yield_stress,
+            cr.compression_ratio,
+            cr.shear_yield_stress,
+            cr.weakening,
+            cr.breakage_strain,
+        ]
+        .into_iter()
+        .for_each(|x| input.f(x as f64));
         input.f(cs.b.diameter);
         input.f(cs.b.length0);
         input.u(cs.id);
@@ -1268,11 +1277,11 @@ fn bond_step_agrees() {
         "
 fn probe(k: u32) {{
     let b = k * {per}u;
-    let model = BondModel(fin(b), fin(b + 1u), fin(b + 2u), input[b + 3u], fin(b + 4u), fin(b + 5u), fin(b + 6u), fin(b + 7u), fin(b + 8u), fin(b + 9u), fin(b + 10u), fin(b + 11u), input[b + 12u]);
-    let c = bond_constants(model.youngs, bond_shear_modulus(model), fin(b + 13u), fin(b + 14u));
-    let e = BondEnds(vin(b + 16u), fin(b + 19u), vin(b + 20u), vin(b + 23u), fin(b + 26u), fin(b + 27u), vin(b + 28u), vin(b + 31u), fin(b + 34u), fin(b + 35u));
-    let st = BondState(vin(b + 36u), BondSprings(vin(b + 39u), vin(b + 42u), vin(b + 45u)), fin(b + 48u), input[b + 49u], input[b + 50u]);
-    let r = bond_step(model, c, input[b + 15u], e, st, fin(b + 51u), vec2<u32>(input[b + 52u], input[b + 53u]));
+    let model = BondModel(fin(b), fin(b + 1u), fin(b + 2u), input[b + 3u], ElasticLimits(fin(b + 4u), fin(b + 5u)), PlasticLimits(fin(b + 6u), fin(b + 7u), fin(b + 8u), fin(b + 9u), input[b + 10u]), CrackLimits(fin(b + 11u), fin(b + 12u), fin(b + 13u), fin(b + 14u), fin(b + 15u)));
+    let c = bond_constants(model.youngs, bond_shear_modulus(model), fin(b + 16u), fin(b + 17u));
+    let e = BondEnds(vin(b + 19u), fin(b + 22u), vin(b + 23u), vin(b + 26u), fin(b + 29u), fin(b + 30u), vin(b + 31u), vin(b + 34u), fin(b + 37u), fin(b + 38u));
+    let st = BondState(vin(b + 39u), BondSprings(vin(b + 42u), vin(b + 45u), vin(b + 48u)), fin(b + 51u), input[b + 52u], input[b + 53u]);
+    let r = bond_step(model, c, input[b + 18u], e, st, fin(b + 54u), vec2<u32>(input[b + 55u], input[b + 56u]));
     let o = k * 28u;
     vout(o, r.forces.force_on_a);
     vout(o + 3u, r.forces.torque_on_a);

@@ -8,7 +8,8 @@
 
 use crate::api::vec3::Vec3;
 use crate::errors::{script_error, OrScript, ScriptResult};
-use dembpm_solver::error::{in_range, non_negative, positive};
+use dembpm_solver::error::{non_negative, positive};
+use dembpm_solver::model::params::{Accepts, Input, Inputs, Param};
 use dembpm_solver::DVec3;
 use rhai::{Array, Dynamic, Engine, Map};
 use std::any::Any;
@@ -135,10 +136,6 @@ impl<'a> OptionMap<'a> {
         non_negative(key, self.number_or(key, default)?).or_script()
     }
 
-    pub fn in_range(&self, key: &str, lo: f64, hi: f64) -> ScriptResult<f64> {
-        in_range(key, self.number(key)?, lo, hi).or_script()
-    }
-
     /// A positive number, or nothing when the key is absent.
     pub fn positive_opt(&self, key: &str) -> ScriptResult<Option<f64>> {
         self.optional(key, |v| positive(key, self.read_number(key, v)?).or_script())
@@ -229,6 +226,26 @@ impl<'a> OptionMap<'a> {
             Some(v) if v.is_unit() => Ok(None),
             Some(v) => self.read_number(key, v).map(Some),
         }
+    }
+
+    /// The values of a model's parameters as given (numbers and flags, by key), for the solver's
+    /// registry to check and default: `params` is the model's own list, so no key is kept here.
+    pub fn inputs(&self, params: &[Param]) -> ScriptResult<Inputs> {
+        let mut given = Inputs::new();
+        for p in params {
+            let Some(v) = self.get(p.key) else { continue };
+            let input = if let Ok(b) = v.as_bool() {
+                Input::Flag(b)
+            } else if let Some(x) = as_number(v) {
+                Input::Number(x)
+            } else if p.accepts == Accepts::Flag {
+                return Err(self.wrong(p.key, "true or false", v));
+            } else {
+                return Err(self.wrong(p.key, "a number", v));
+            };
+            given.insert(p.key.to_string(), input);
+        }
+        Ok(given)
     }
 
     pub fn engine(&self) -> &'a Engine {

@@ -1,5 +1,10 @@
 // Twin of solver/src/model/bond_elastic.rs (physics.md §3, model 1).
 
+struct ElasticLimits {
+    tensile_strength: f32,
+    shear_strength: f32,
+}
+
 struct BondStresses {
     tension: f32,
     bending: f32,

@@ -1,29 +1,7 @@
 // Twin of solver/src/model/bond_step.rs: one step of one bond. The ends enter as the separation
 // d = x_b − x_a and the stretch L − L₀, both formed by the pass from grid positions (the stretch
 // from exact integer squares, so small strains keep their digits in f32); the strain is
-// stretch / L₀, which is Rust's (L − L₀)/L₀. The model's law is a code with all parameters side by
-// side (a flattened scene::BondLaw).
-
-struct BondModel {
-    youngs: f32,
-    poisson: f32,
-    damping: f32,
-    law: u32,
-    tensile_strength: f32,
-    shear_strength: f32,
-    yield_stress: f32,
-    compression_ratio: f32,
-    shear_yield_stress: f32,
-    weakening: f32,
-    breakage_strain: f32,
-    // ≤ 0: none
-    compression_breakage_strain: f32,
-    shear_cap: u32,
-}
-
-fn bond_shear_modulus(m: BondModel) -> f32 {
-    return m.youngs / (2.0 * (1.0 + m.poisson));
-}
+// stretch / L₀, which is Rust's (L − L₀)/L₀. The model and its law: bond_laws.wgsl.
 
 struct BondEnds {
     d: vec3<f32>,
@@ -59,16 +37,7 @@ fn bond_step(model: BondModel, c: BondConstants, id: u32, e: BondEnds, state: Bo
     let increment = select(0.0, dt, state.evaluated != 0u);
     let kin = bond_kinematics(e.d, e.v_a, e.w_a, e.v_b, e.w_b, increment);
     let trial = Trial(e.stretch / c.length0, state.plastic_strain, update_springs(state.springs, state.axis, kin, c, increment));
-    var law: LawResult;
-    if model.law == BOND_ELASTIC {
-        law = bond_elastic(model.tensile_strength, model.shear_strength, trial, c);
-    } else if model.law == BOND_ELASTOPLASTIC {
-        let limits = PlasticLimits(model.yield_stress, model.compression_ratio, model.breakage_strain, model.compression_breakage_strain, model.shear_cap);
-        law = bond_elastoplastic(limits, trial, c);
-    } else {
-        let limits = CrackLimits(model.yield_stress, model.compression_ratio, model.shear_yield_stress, model.weakening, model.breakage_strain);
-        law = bond_microcracking(limits, CrackStream(seed, id, state.events), trial, c);
-    }
+    let law = bond_law(model, CrackStream(seed, id, state.events), trial, c);
     var out: BondStep;
     if law.failure.failed != 0u {
         out.forces = BondForces(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));

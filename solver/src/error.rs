@@ -12,6 +12,9 @@ pub enum SolverError {
         value: String,
         reason: String,
     },
+    /// A required parameter left out.
+    #[error("missing key `{0}`")]
+    MissingKey(String),
     /// Two materials meet without an interaction (restitution, friction) defined for the pair.
     #[error("no interaction defined between materials `{a}` and `{b}`: call interaction(...) for this pair")]
     MissingInteraction { a: String, b: String },

@@ -7,7 +7,7 @@
 #![allow(dead_code)]
 
 use dembpm_solver::cpu::CpuBackend;
-use dembpm_solver::scene::{BondLaw, BondModel, Interaction, Material, Scene};
+use dembpm_solver::scene::{BondLaw, BondModel, ElasticLimits, Interaction, Material, Scene};
 use glam::{DQuat, DVec3};
 use std::f64::consts::PI;
 
@@ -170,7 +170,7 @@ pub fn rel(a: f64, b: f64) -> f64 {
 }
 
 /// A bond law whose strengths no test reaches.
-pub const UNBREAKABLE: BondLaw = BondLaw::Elastic {
+pub const UNBREAKABLE: BondLaw = BondLaw::Elastic(ElasticLimits {
     tensile_strength: 1e30,
     shear_strength: 1e30,
-};
+});

@@ -5,25 +5,19 @@ use super::scene::SceneRef;
 use super::vec3::Vec3;
 use crate::errors::{script_error, OrScript, ScriptResult};
 use crate::options::OptionMap;
-use dembpm_solver::scene::{BondLaw, BondModel, ParticleId};
+use dembpm_solver::model::bond_laws::BOND_LAWS;
+use dembpm_solver::model::params::keys;
+use dembpm_solver::scene::{BondModel, ParticleId};
 use rhai::plugin::*;
 use rhai::{Array, CustomType, Map, TypeBuilder, INT};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct BondModelValue(pub BondModel);
 
-fn law_name(law: &BondLaw) -> &'static str {
-    match law {
-        BondLaw::Elastic { .. } => "elastic",
-        BondLaw::Elastoplastic { .. } => "elastoplastic",
-        BondLaw::Microcracking { .. } => "microcracking",
-    }
-}
-
 fn text(m: &mut BondModelValue) -> String {
     format!(
         "bond_model(\"{}\", youngs {}, poisson {})",
-        law_name(&m.0.law),
+        m.0.law.name(),
         m.0.youngs,
         m.0.poisson
     )
@@ -34,60 +28,11 @@ impl CustomType for BondModelValue {
         b.with_name("bond_model")
             .on_print(text)
             .on_debug(text)
-            .with_get("law", |m: &mut BondModelValue| law_name(&m.0.law).to_string())
+            .with_get("law", |m: &mut BondModelValue| m.0.law.name().to_string())
             .with_get("youngs", |m: &mut BondModelValue| m.0.youngs)
             .with_get("poisson", |m: &mut BondModelValue| m.0.poisson)
             .with_get("damping", |m: &mut BondModelValue| m.0.damping);
     }
-}
-
-const COMMON: [&str; 3] = ["youngs", "poisson", "damping"];
-
-/// The keys of each law besides [`COMMON`].
-fn law_keys(name: &str) -> Option<&'static [&'static str]> {
-    match name {
-        "elastic" => Some(&["tensile_strength", "shear_strength"]),
-        "elastoplastic" => Some(&[
-            "yield_stress",
-            "compression_ratio",
-            "breakage_strain",
-            "compression_breakage_strain",
-            "shear_cap",
-        ]),
-        "microcracking" => Some(&[
-            "yield_stress",
-            "compression_ratio",
-            "shear_yield_stress",
-            "weakening",
-            "breakage_strain",
-        ]),
-        _ => None,
-    }
-}
-
-fn read_law(name: &str, o: &OptionMap) -> ScriptResult<BondLaw> {
-    Ok(match name {
-        "elastic" => BondLaw::Elastic {
-            tensile_strength: o.positive("tensile_strength")?,
-            shear_strength: o.positive("shear_strength")?,
-        },
-        "elastoplastic" => BondLaw::Elastoplastic {
-            yield_stress: o.positive("yield_stress")?,
-            compression_ratio: o.positive("compression_ratio")?,
-            breakage_strain: o.positive("breakage_strain")?,
-            compression_breakage_strain: o.positive_opt("compression_breakage_strain")?,
-            shear_cap: o.flag_or("shear_cap", false)?,
-        },
-        _ => BondLaw::Microcracking {
-            yield_stress: o.positive("yield_stress")?,
-            // Symmetric yield unless asked otherwise, as physics.md §3 states the model.
-            compression_ratio: o.positive_or("compression_ratio", 1.0)?,
-            // Without a shear yield stress shear never cracks (the solver's "infinite" setting).
-            shear_yield_stress: o.positive_opt("shear_yield_stress")?.unwrap_or(f64::INFINITY),
-            weakening: o.in_range("weakening", 0.0, 1.0)?,
-            breakage_strain: o.positive("breakage_strain")?,
-        },
-    })
 }
 
 /// A bond of a scene: reads go to the scene.
@@ -178,19 +123,16 @@ pub mod functions {
 
     #[rhai_fn(return_raw)]
     pub fn bond_model(ctx: NativeCallContext, name: &str, opts: Map) -> ScriptResult<BondModelValue> {
-        let Some(keys) = law_keys(name) else {
-            return Err(script_error(format!(
-                "bond_model: unknown model `{name}` (known models: elastic, elastoplastic, microcracking)"
-            )));
-        };
-        let known: Vec<&str> = COMMON.iter().chain(keys).copied().collect();
-        let o = OptionMap::new(ctx.engine(), "bond_model", &opts, &known)?;
-        Ok(BondModelValue(BondModel {
-            youngs: o.positive("youngs")?,
-            // The range materials accept: ν < 0.5 keeps the bond's bulk modulus finite.
-            poisson: o.in_range("poisson", 0.0, 0.499_999)?,
-            law: read_law(name, &o)?,
-            damping: o.non_negative_or("damping", 0.0)?,
-        }))
+        // Keys, defaults and checks come from the solver's registry (model/bond_laws.rs).
+        let params = BondModel::params(name).map_err(|_| {
+            script_error(format!(
+                "bond_model: unknown model `{name}` (known models: {})",
+                BOND_LAWS.map(|l| l.name).join(", ")
+            ))
+        })?;
+        let o = OptionMap::new(ctx.engine(), "bond_model", &opts, &keys(&params))?;
+        BondModel::from_inputs(name, &o.inputs(&params)?)
+            .map(BondModelValue)
+            .map_err(|e| script_error(format!("bond_model: {e}")))
     }
 }

@@ -4,7 +4,7 @@
 use super::lattice::{self, SPACING};
 use super::report::{machine, summary, timed_runs, Figures};
 use super::BenchArgs;
-use dembpm_solver::scene::{BondLaw, BondModel, ParticleId, Scene, WallShape};
+use dembpm_solver::scene::{BondModel, ParticleId, Scene, WallShape};
 use dembpm_solver::DVec3;
 
 /// Bond stiffness of the peer scene: k_n = 1e4 N/m, k_t = k_n/2, for d_b = 2 mm and L₀ = 2.05 mm:
@@ -37,15 +37,17 @@ fn bonded_lattice(args: &BenchArgs, n: usize) -> Result<Scene, String> {
     let d_b = 2.0e-3;
     let area = std::f64::consts::PI * d_b * d_b / 4.0;
     let youngs = 1.0e4 * SPACING / area;
-    let model = s.add_bond_model(BondModel {
-        youngs,
-        poisson: 0.0,
-        law: BondLaw::Elastic {
-            tensile_strength: 1e12,
-            shear_strength: 1e12,
-        },
-        damping: 0.0,
-    });
+    let model = BondModel::from_numbers(
+        "elastic",
+        &[
+            ("youngs", youngs),
+            ("poisson", 0.0),
+            ("tensile_strength", 1e12),
+            ("shear_strength", 1e12),
+        ],
+    )
+    .map_err(|e| e.to_string())?;
+    let model = s.add_bond_model(model);
     for x in lattice::lattice_points(n) {
         s.add_sphere(x, lattice::RADIUS, m).map_err(|e| e.to_string())?;
     }

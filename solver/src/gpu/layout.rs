@@ -155,84 +155,8 @@ pub struct BondOut {
     pub moment: [f32; 3],
 }
 
-/// f32 twin of scene::BondModel with its law flattened (shaders/model/bond_step.wgsl).
-#[repr(C)]
-#[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct BondModel {
-    pub youngs: f32,
-    pub poisson: f32,
-    pub damping: f32,
-    pub law: u32,
-    pub tensile_strength: f32,
-    pub shear_strength: f32,
-    pub yield_stress: f32,
-    pub compression_ratio: f32,
-    pub shear_yield_stress: f32,
-    pub weakening: f32,
-    pub breakage_strain: f32,
-    pub compression_breakage_strain: f32,
-    pub shear_cap: u32,
-}
-
-/// A limit in f32: an infinite one (a criterion switched off) becomes the largest f32, which no
-/// stress exceeds and which the device can hold without special values.
-fn limit(x: f64) -> f32 {
-    (x as f32).min(f32::MAX)
-}
-
-impl From<&crate::scene::BondModel> for BondModel {
-    fn from(m: &crate::scene::BondModel) -> Self {
-        use crate::gpu::shader::{BOND_ELASTIC, BOND_ELASTOPLASTIC, BOND_MICROCRACKING};
-        use crate::scene::BondLaw;
-        let base = BondModel {
-            youngs: m.youngs as f32,
-            poisson: m.poisson as f32,
-            damping: m.damping as f32,
-            ..Default::default()
-        };
-        match m.law {
-            BondLaw::Elastic {
-                tensile_strength,
-                shear_strength,
-            } => BondModel {
-                law: BOND_ELASTIC,
-                tensile_strength: limit(tensile_strength),
-                shear_strength: limit(shear_strength),
-                ..base
-            },
-            BondLaw::Elastoplastic {
-                yield_stress,
-                compression_ratio,
-                breakage_strain,
-                compression_breakage_strain,
-                shear_cap,
-            } => BondModel {
-                law: BOND_ELASTOPLASTIC,
-                yield_stress: limit(yield_stress),
-                compression_ratio: compression_ratio as f32,
-                breakage_strain: limit(breakage_strain),
-                compression_breakage_strain: compression_breakage_strain.map_or(0.0, limit),
-                shear_cap: shear_cap as u32,
-                ..base
-            },
-            BondLaw::Microcracking {
-                yield_stress,
-                compression_ratio,
-                shear_yield_stress,
-                weakening,
-                breakage_strain,
-            } => BondModel {
-                law: BOND_MICROCRACKING,
-                yield_stress: limit(yield_stress),
-                compression_ratio: compression_ratio as f32,
-                shear_yield_stress: limit(shear_yield_stress),
-                weakening: weakening as f32,
-                breakage_strain: limit(breakage_strain),
-                ..base
-            },
-        }
-    }
-}
+/// The f32 twin of scene::BondModel lives beside the bond-law registry.
+pub use crate::model::bond_laws::BondModelGpu as BondModel;
 
 /// f32 twin of scene::PairConstants (shaders/model/hertz_mindlin.wgsl).
 #[repr(C)]
@@ -307,6 +231,10 @@ pub fn floats3(u: [u32; 3]) -> [f32; 3] {
 mod tests {
     use super::*;
     use crate::gpu::shader;
+    use crate::model::bond_elastic::ElasticLimits;
+    use crate::model::bond_elastoplastic::PlasticLimits;
+    use crate::model::bond_microcracking::CrackLimits;
+    use crate::model::params::Parameters;
     use std::mem::{offset_of, size_of};
     use wgpu::naga;
 
@@ -314,6 +242,18 @@ mod tests {
         ($t:ty { $($f:ident),* $(,)? }) => {
             (stringify!($t), size_of::<$t>(), vec![$((stringify!($f), offset_of!($t, $f))),*])
         };
+    }
+
+    /// A parameter struct's GPU twin: 4-byte scalars in field order.
+    fn params_layout<P: Parameters>(name: &'static str) -> HostLayout {
+        let size = size_of::<P::Gpu>();
+        assert_eq!(size, 4 * P::PARAMS.len(), "{name}: only 4-byte fields");
+        let fields = P::PARAMS
+            .iter()
+            .enumerate()
+            .map(|(k, p)| (p.key, 4 * k))
+            .collect();
+        (name, size, fields)
     }
 
     /// A struct's name, size and (field, offset) list.
@@ -438,16 +378,13 @@ mod tests {
                 poisson,
                 damping,
                 law,
-                tensile_strength,
-                shear_strength,
-                yield_stress,
-                compression_ratio,
-                shear_yield_stress,
-                weakening,
-                breakage_strain,
-                compression_breakage_strain,
-                shear_cap
+                elastic,
+                elastoplastic,
+                microcracking
             }),
+            params_layout::<ElasticLimits>("ElasticLimits"),
+            params_layout::<PlasticLimits>("PlasticLimits"),
+            params_layout::<CrackLimits>("CrackLimits"),
         ]
     }
 

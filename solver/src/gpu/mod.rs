@@ -226,7 +226,7 @@ fn name_scene(e: SolverError, k: usize, many: bool) -> SolverError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{BondLaw, BondModel, Interaction, Material, ParticleId, WallShape};
+    use crate::scene::{BondLaw, BondModel, ElasticLimits, Interaction, Material, ParticleId, WallShape};
     use glam::DVec3;
 
     /// A bonded block of 12 × 12 × 6 touching spheres in a cylinder on a plate, a lid pressing down,
@@ -239,10 +239,10 @@ mod tests {
         let model = s.add_bond_model(BondModel {
             youngs: 1e8,
             poisson: 0.3,
-            law: BondLaw::Elastic {
+            law: BondLaw::Elastic(ElasticLimits {
                 tensile_strength: 1e12,
                 shear_strength: 1e12,
-            },
+            }),
             damping: 0.0,
         });
         let (n, a, r) = (12, 1.98e-3, 1e-3);

@@ -917,10 +917,10 @@ mod tests {
         let model = s.add_bond_model(crate::scene::BondModel {
             youngs: 1e8,
             poisson: 0.3,
-            law: crate::scene::BondLaw::Elastic {
+            law: crate::scene::BondLaw::Elastic(crate::scene::ElasticLimits {
                 tensile_strength: 1e9,
                 shear_strength: 1e9,
-            },
+            }),
             damping: 0.0,
         });
         for k in 0..n {

@@ -2,6 +2,7 @@
 //! Rust owns, so no number is typed twice), the shared layout, every model function, then one pass.
 
 use crate::model::bond_frame::ANTIPARALLEL;
+use crate::model::bond_laws::BOND_LAWS;
 use crate::model::counter_rng;
 use crate::model::DAMPING_PREFACTOR;
 use crate::scene::FailureMode;
@@ -52,11 +53,6 @@ pub const WALL_CYLINDER: u32 = 1;
 pub const MOTION_PRESCRIBED: u32 = 0;
 pub const MOTION_SERVO: u32 = 1;
 
-/// Bond law codes in `BondModel::law` (shaders/model/bond_step.wgsl).
-pub const BOND_ELASTIC: u32 = 0;
-pub const BOND_ELASTOPLASTIC: u32 = 1;
-pub const BOND_MICROCRACKING: u32 = 2;
-
 /// Failure modes by their code on the device (the index here).
 pub const FAILURE_MODES: [FailureMode; 5] = [
     FailureMode::Tension,
@@ -100,6 +96,7 @@ pub const MODELS: &[(&str, &str)] = &[
         "bond_damping",
         include_str!("../../../shaders/model/bond_damping.wgsl"),
     ),
+    ("bond_laws", include_str!("../../../shaders/model/bond_laws.wgsl")),
     ("bond_step", include_str!("../../../shaders/model/bond_step.wgsl")),
 ];
 
@@ -157,9 +154,10 @@ pub fn prelude() -> String {
     s += &u("PHILOX_W0", counter_rng::W0);
     s += &u("PHILOX_W1", counter_rng::W1);
     s += &u("PHILOX_ROUNDS", counter_rng::ROUNDS);
-    s += &u("BOND_ELASTIC", BOND_ELASTIC);
-    s += &u("BOND_ELASTOPLASTIC", BOND_ELASTOPLASTIC);
-    s += &u("BOND_MICROCRACKING", BOND_MICROCRACKING);
+    // Bond law codes (model/bond_laws.rs): BOND_<NAME> is the law's index in the registry.
+    for (code, law) in BOND_LAWS.iter().enumerate() {
+        s += &u(&format!("BOND_{}", law.name.to_uppercase()), code as u32);
+    }
     for (code, mode) in FAILURE_MODES.iter().enumerate() {
         s += &u(&format!("FAILURE_{}", mode.name().to_uppercase()), code as u32);
     }
@@ -199,6 +197,34 @@ mod tests {
         .validate(&module)
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
         (module, info)
+    }
+
+    /// The WGSL dispatch has one `case` per registered law (the Rust `match` is exhaustive by the
+    /// compiler), and no case for a code that is not registered.
+    #[test]
+    fn every_bond_law_has_its_wgsl_case() {
+        let src = include_str!("../../../shaders/model/bond_laws.wgsl");
+        let cases: Vec<&str> = src
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix("case "))
+            .map(|l| l.trim_end_matches(|c| c == ':' || c == '{' || c == ' '))
+            .collect();
+        let laws: Vec<String> = BOND_LAWS
+            .iter()
+            .map(|l| format!("BOND_{}", l.name.to_uppercase()))
+            .collect();
+        assert_eq!(cases, laws);
+        assert!(
+            src.contains("default: {"),
+            "the dispatch needs its failing default"
+        );
+        for law in &BOND_LAWS {
+            assert!(
+                src.contains(&format!("{}: ", law.name)),
+                "BondModel has no field for law {}",
+                law.name
+            );
+        }
     }
 
     #[test]

@@ -39,6 +39,16 @@ impl BondStresses {
     }
 }
 
+crate::parameters! {
+    /// Strengths of one elastic bond class (`BondLaw::Elastic`).
+    pub struct ElasticLimits / ElasticLimitsGpu {
+        /// σ_max: tensile strength (tension plus bending)
+        tensile_strength: f64 = Required, "Pa", Positive;
+        /// τ_max: shear strength (shear plus torsion)
+        shear_strength: f64 = Required, "Pa", Positive;
+    }
+}
+
 /// One step of an elastic bond with strengths σ_max (`tensile_strength`) and τ_max
 /// (`shear_strength`). When both criteria are met the one passed by the larger ratio is the failure;
 /// the mode is the larger of its two terms (tension or bending for σ, shear or torsion for τ).

@@ -9,18 +9,20 @@
 use super::bond_frame::{BondConstants, Failure, LawResult, Trial};
 use crate::scene::FailureMode;
 
-/// Limits of one elastoplastic bond class (the fields of `BondLaw::Elastoplastic`).
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct PlasticLimits {
-    /// Y [Pa]
-    pub yield_stress: f64,
-    /// c: the compressive yield stress is c·Y.
-    pub compression_ratio: f64,
-    /// ε_break
-    pub breakage_strain: f64,
-    /// ε_break,c (compression, as a positive number), if compression can break the bond.
-    pub compression_breakage_strain: Option<f64>,
-    pub shear_cap: bool,
+crate::parameters! {
+    /// Limits of one elastoplastic bond class (`BondLaw::Elastoplastic`).
+    pub struct PlasticLimits / PlasticLimitsGpu {
+        /// Y: tensile yield stress
+        yield_stress: f64 = Required, "Pa", Positive;
+        /// c: the compressive yield stress is c·Y
+        compression_ratio: f64 = Required, "1", Positive;
+        /// ε_break: breakage strain in tension
+        breakage_strain: f64 = Required, "1", Positive;
+        /// ε_break,c: breakage strain in compression (a positive number); none: compression never breaks
+        compression_breakage_strain: Option<f64> = Off, "1", Positive;
+        /// cap the shear stress |F_t|/A at Y
+        shear_cap: bool = Value(0.0), "1", Flag;
+    }
 }
 
 /// Failure by total strain, tension or compression.

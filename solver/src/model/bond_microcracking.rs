@@ -12,20 +12,20 @@ use super::bond_elastoplastic::strain_failure;
 use super::bond_frame::{BondConstants, LawResult, Trial};
 use super::counter_rng::uniform;
 
-/// Parameters of one micro-cracking bond class (the fields of `BondLaw::Microcracking`).
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct CrackLimits {
-    /// Y [Pa]
-    pub yield_stress: f64,
-    /// Compressive yield stress c·Y: brittle bonds crack more easily in tension than in
-    /// compression; c = 1 is the symmetric criterion |σ_n| > Y.
-    pub compression_ratio: f64,
-    /// Y_s [Pa]; infinite turns shear cracking off.
-    pub shear_yield_stress: f64,
-    /// w
-    pub weakening: f64,
-    /// ε_break
-    pub breakage_strain: f64,
+crate::parameters! {
+    /// Parameters of one micro-cracking bond class (`BondLaw::Microcracking`).
+    pub struct CrackLimits / CrackLimitsGpu {
+        /// Y: tensile yield stress
+        yield_stress: f64 = Required, "Pa", Positive;
+        /// c: compressive yield stress c·Y (brittle bonds crack more easily in tension; 1 is the symmetric |σ_n| > Y of physics.md §3)
+        compression_ratio: f64 = Value(1.0), "1", Positive;
+        /// Y_s: shear yield stress; none: shear never cracks
+        shear_yield_stress: f64 = Off, "Pa", Positive;
+        /// w: a crack drops the stress to σ·w·U
+        weakening: f64 = Required, "1", Closed(0.0, 1.0);
+        /// ε_break: breakage strain in tension
+        breakage_strain: f64 = Required, "1", Positive;
+    }
 }
 
 /// Where the random numbers of a bond come from: U = uniform(seed, bond, events + cracks so far).

@@ -3,13 +3,11 @@
 //! store the outputs, so the CPU pass and the GPU kernel run the same recipe.
 
 use super::bond_damping::bond_damping;
-use super::bond_elastic::bond_elastic;
-use super::bond_elastoplastic::{bond_elastoplastic, PlasticLimits};
 use super::bond_frame::{
     assemble, bond_kinematics, update_springs, BondConstants, BondForces, BondSprings, Failure, Trial,
 };
-use super::bond_microcracking::{bond_microcracking, CrackLimits, CrackStream};
-use crate::scene::{BondLaw, BondModel};
+use super::bond_microcracking::CrackStream;
+use crate::scene::BondModel;
 use glam::DVec3;
 
 /// The two particles of a bond as the step sees them (velocities at the half step under leap-frog).
@@ -73,49 +71,12 @@ pub fn bond_step(
         plastic_strain: state.plastic_strain,
         springs: update_springs(&state.springs, state.axis, &kin, c, increment),
     };
-    let law = match model.law {
-        BondLaw::Elastic {
-            tensile_strength,
-            shear_strength,
-        } => bond_elastic(tensile_strength, shear_strength, &trial, c),
-        BondLaw::Elastoplastic {
-            yield_stress,
-            compression_ratio,
-            breakage_strain,
-            compression_breakage_strain,
-            shear_cap,
-        } => {
-            let limits = PlasticLimits {
-                yield_stress,
-                compression_ratio,
-                breakage_strain,
-                compression_breakage_strain,
-                shear_cap,
-            };
-            bond_elastoplastic(&limits, &trial, c)
-        }
-        BondLaw::Microcracking {
-            yield_stress,
-            compression_ratio,
-            shear_yield_stress,
-            weakening,
-            breakage_strain,
-        } => {
-            let limits = CrackLimits {
-                yield_stress,
-                compression_ratio,
-                shear_yield_stress,
-                weakening,
-                breakage_strain,
-            };
-            let stream = CrackStream {
-                seed,
-                bond: id,
-                events: state.events,
-            };
-            bond_microcracking(&limits, &stream, &trial, c)
-        }
+    let stream = CrackStream {
+        seed,
+        bond: id,
+        events: state.events,
     };
+    let law = model.law.apply(&stream, &trial, c);
     let forces = if law.failure.is_some() {
         BondForces::default()
     } else if model.damping > 0.0 {
@@ -149,7 +110,9 @@ pub fn bond_step(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::bond_elastic::ElasticLimits;
     use crate::model::bond_frame::BondLoads;
+    use crate::scene::BondLaw;
 
     fn model(law: BondLaw) -> BondModel {
         BondModel {
@@ -175,10 +138,10 @@ mod tests {
         }
     }
 
-    const ELASTIC: BondLaw = BondLaw::Elastic {
+    const ELASTIC: BondLaw = BondLaw::Elastic(ElasticLimits {
         tensile_strength: 1e12,
         shear_strength: 1e12,
-    };
+    });
 
     fn fresh(axis: DVec3) -> BondState {
         BondState {
@@ -260,10 +223,10 @@ mod tests {
 
     #[test]
     fn a_failed_bond_carries_nothing() {
-        let law = BondLaw::Elastic {
+        let law = BondLaw::Elastic(ElasticLimits {
             tensile_strength: 1.0,
             shear_strength: 1e12,
-        };
+        });
         let m = model(law);
         let c = BondConstants::new(m.youngs, m.shear_modulus(), 2e-3, 2e-3);
         let e = ends(

@@ -4,7 +4,7 @@
 
 use super::place::AgglomerateMaterials;
 use crate::error::SolverError;
-use crate::scene::{BondLaw, BondModel, Interaction, Material, MaterialId, Scene};
+use crate::scene::{BondModel, Interaction, Material, MaterialId, Scene};
 
 /// Which model and diameter.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -89,20 +89,20 @@ impl PaperParameters {
     }
 
     /// A micro-cracking bond model of the papers with the yield stress and weakening chosen here.
-    pub fn bond(&self, youngs: f64, poisson: f64, breakage_strain: f64) -> BondModel {
+    pub fn bond(&self, youngs: f64, poisson: f64, breakage_strain: f64) -> Result<BondModel, SolverError> {
         let yield_stress = self.yield_fraction * youngs * breakage_strain;
-        BondModel {
-            youngs,
-            poisson,
-            law: BondLaw::Microcracking {
-                yield_stress,
-                compression_ratio: self.compression_ratio,
-                shear_yield_stress: self.shear_yield_fraction * yield_stress,
-                weakening: self.weakening,
-                breakage_strain,
-            },
-            damping: 0.0,
-        }
+        BondModel::from_numbers(
+            "microcracking",
+            &[
+                ("youngs", youngs),
+                ("poisson", poisson),
+                ("yield_stress", yield_stress),
+                ("compression_ratio", self.compression_ratio),
+                ("shear_yield_stress", self.shear_yield_fraction * yield_stress),
+                ("weakening", self.weakening),
+                ("breakage_strain", breakage_strain),
+            ],
+        )
     }
 
     /// A scene holding the materials (poraver, wax, steel), their interactions and the two bond
@@ -141,10 +141,10 @@ impl PaperParameters {
             self.poraver_youngs,
             self.poraver_poisson,
             self.poraver_breakage_strain,
-        ));
+        )?);
         // Wax–wax and wax–Poraver bonds are modelled alike (paper 000).
         let coating_bond =
-            s.add_bond_model(self.bond(self.wax_youngs, self.wax_poisson, self.wax_breakage_strain));
+            s.add_bond_model(self.bond(self.wax_youngs, self.wax_poisson, self.wax_breakage_strain)?);
         let materials = AgglomerateMaterials {
             core: poraver,
             coating: wax,

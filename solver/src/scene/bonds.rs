@@ -6,35 +6,10 @@ use serde::{Deserialize, Serialize};
 
 use super::ids::BondModelId;
 
-/// The bond material models of physics.md §3. Stresses in Pa, strains dimensionless.
-#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum BondLaw {
-    /// Linear; breaks when σ ≥ σ_max or τ ≥ τ_max.
-    Elastic {
-        tensile_strength: f64,
-        shear_strength: f64,
-    },
-    /// Elastic–perfectly-plastic in the normal direction, yield Y in tension and Y·c in
-    /// compression; breaks at ε ≥ ε_break (and at ε ≤ −ε_break,c when given).
-    Elastoplastic {
-        yield_stress: f64,
-        compression_ratio: f64,
-        breakage_strain: f64,
-        compression_breakage_strain: Option<f64>,
-        /// Cap the shear stress at Y.
-        shear_cap: bool,
-    },
-    /// Micro-cracking elastic–plastic (Rotter, Dosta & Düster 2023): above the yield stress the
-    /// stress drops to σ·w·U (U uniform in (0,1), counter-based); breaks at ε ≥ ε_break.
-    Microcracking {
-        yield_stress: f64,
-        /// Compressive yield as a multiple c of Y (1 = symmetric, as physics.md §3 states it).
-        compression_ratio: f64,
-        shear_yield_stress: f64,
-        weakening: f64,
-        breakage_strain: f64,
-    },
-}
+pub use crate::model::bond_elastic::ElasticLimits;
+pub use crate::model::bond_elastoplastic::PlasticLimits;
+pub use crate::model::bond_laws::BondLaw;
+pub use crate::model::bond_microcracking::CrackLimits;
 
 #[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BondModel {

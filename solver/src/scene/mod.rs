@@ -10,7 +10,9 @@ pub mod options;
 pub mod particles;
 pub mod walls;
 
-pub use bonds::{BondLaw, BondModel, Bonds, BreakRecord, FailureMode};
+pub use bonds::{
+    BondLaw, BondModel, Bonds, BreakRecord, CrackLimits, ElasticLimits, FailureMode, PlasticLimits,
+};
 pub use contacts::Contacts;
 pub use ids::{BondId, BondModelId, MaterialId, ParticleId, WallId};
 pub use interaction::{Interaction, PairConstants, PairTable};
