@@ -199,6 +199,7 @@ fn microcracking(shear_yield_stress: f64) -> BondLaw {
         shear_yield_stress,
         weakening: 0.9,
         breakage_strain: 5e-3,
+        plastic_fraction: 0.0,
     })
 }
 

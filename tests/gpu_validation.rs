@@ -706,6 +706,7 @@ fn microcracks_match_the_cpu_on_gpu() {
         shear_yield_stress: f64::INFINITY,
         weakening: 0.9,
         breakage_strain: 5e-3,
+        plastic_fraction: 0.0,
     });
     let ramp = 1.0037e-8;
     let steps = (5e-3 * bond_pair::L0 / ramp) as u64 + 3;

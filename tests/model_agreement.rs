@@ -857,34 +857,38 @@ fn bond_elastoplastic_agrees() {
     }
 }
 
+/// Without and with the tensile plastic cap (the `plasticity` effect).
 #[test]
 fn bond_microcracking_agrees() {
     use dembpm_solver::model::bond_microcracking::{bond_microcracking, CrackLimits, CrackStream};
     let y = 1e6;
-    let limits = CrackLimits {
-        yield_stress: y,
-        compression_ratio: 2.0,
-        shear_yield_stress: 0.8e6,
-        weakening: 0.7,
-        breakage_strain: r32(3.0 * y / 1e9),
-    };
-    let stream = CrackStream {
-        seed: 0x1234_5678_9abc_def0,
-        bond: 17,
-        events: 5,
-    };
-    law_agrees(
-        "bond_microcracking_agrees",
-        0xc2ac,
-        y,
-        "bond_microcracking(CrackLimits(fin(p), fin(p + 1u), fin(p + 2u), fin(p + 3u), fin(p + 4u)), CrackStream(vec2<u32>(input[p + 5u], input[p + 6u]), input[p + 7u], input[p + 8u]), t, c)",
-        &|w| {
-            let l = &limits;
-            [l.yield_stress, l.compression_ratio, l.shear_yield_stress, l.weakening, l.breakage_strain].into_iter().for_each(|x| w.f(x));
-            [stream.seed as u32, (stream.seed >> 32) as u32, stream.bond, stream.events].into_iter().for_each(|x| w.u(x));
-        },
-        &|t, c| bond_microcracking(&limits, &stream, t, c),
-    );
+    for (k, plastic_fraction) in [0.0, 0.6].into_iter().enumerate() {
+        let limits = CrackLimits {
+            yield_stress: y,
+            compression_ratio: 2.0,
+            shear_yield_stress: 0.8e6,
+            weakening: 0.7,
+            breakage_strain: r32(3.0 * y / 1e9),
+            plastic_fraction,
+        };
+        let stream = CrackStream {
+            seed: 0x1234_5678_9abc_def0,
+            bond: 17,
+            events: 5,
+        };
+        law_agrees(
+            "bond_microcracking_agrees",
+            0xc2ac + k as u64,
+            y,
+            "bond_microcracking(CrackLimits(fin(p), fin(p + 1u), fin(p + 2u), fin(p + 3u), fin(p + 4u), fin(p + 5u)), CrackStream(vec2<u32>(input[p + 6u], input[p + 7u]), input[p + 8u], input[p + 9u]), t, c)",
+            &|w| {
+                let l = &limits;
+                [l.yield_stress, l.compression_ratio, l.shear_yield_stress, l.weakening, l.breakage_strain, l.plastic_fraction].into_iter().for_each(|x| w.f(x));
+                [stream.seed as u32, (stream.seed >> 32) as u32, stream.bond, stream.events].into_iter().for_each(|x| w.u(x));
+            },
+            &|t, c| bond_microcracking(&limits, &stream, t, c),
+        );
+    }
 }
 
 /// Random relative motion of a bond of length about L₀ along `n`: velocities up to 1 m/s, spins
@@ -1161,6 +1165,7 @@ fn bond_step_agrees() {
                 shear_yield_stress: 0.8e6,
                 weakening: 0.8,
                 breakage_strain: 3e-3,
+                plastic_fraction: if k % 2 == 0 { 0.6 } else { 0.0 },
             }),
         };
         let b = BondInputs::random(&mut rng);
@@ -1245,6 +1250,7 @@ fn bond_step_agrees() {
             cr.shear_yield_stress,
             cr.weakening,
             cr.breakage_strain,
+            cr.plastic_fraction,
         ]
         .into_iter()
         .for_each(|x| input.f(x as f64));
@@ -1277,11 +1283,11 @@ fn bond_step_agrees() {
         "
 fn probe(k: u32) {{
     let b = k * {per}u;
-    let model = BondModel(fin(b), fin(b + 1u), fin(b + 2u), input[b + 3u], ElasticLimits(fin(b + 4u), fin(b + 5u)), PlasticLimits(fin(b + 6u), fin(b + 7u), fin(b + 8u), fin(b + 9u), input[b + 10u]), CrackLimits(fin(b + 11u), fin(b + 12u), fin(b + 13u), fin(b + 14u), fin(b + 15u)));
-    let c = bond_constants(model.youngs, bond_shear_modulus(model), fin(b + 16u), fin(b + 17u));
-    let e = BondEnds(vin(b + 19u), fin(b + 22u), vin(b + 23u), vin(b + 26u), fin(b + 29u), fin(b + 30u), vin(b + 31u), vin(b + 34u), fin(b + 37u), fin(b + 38u));
-    let st = BondState(vin(b + 39u), BondSprings(vin(b + 42u), vin(b + 45u), vin(b + 48u)), fin(b + 51u), input[b + 52u], input[b + 53u]);
-    let r = bond_step(model, c, input[b + 18u], e, st, fin(b + 54u), vec2<u32>(input[b + 55u], input[b + 56u]));
+    let model = BondModel(fin(b), fin(b + 1u), fin(b + 2u), input[b + 3u], ElasticLimits(fin(b + 4u), fin(b + 5u)), PlasticLimits(fin(b + 6u), fin(b + 7u), fin(b + 8u), fin(b + 9u), input[b + 10u]), CrackLimits(fin(b + 11u), fin(b + 12u), fin(b + 13u), fin(b + 14u), fin(b + 15u), fin(b + 16u)));
+    let c = bond_constants(model.youngs, bond_shear_modulus(model), fin(b + 17u), fin(b + 18u));
+    let e = BondEnds(vin(b + 20u), fin(b + 23u), vin(b + 24u), vin(b + 27u), fin(b + 30u), fin(b + 31u), vin(b + 32u), vin(b + 35u), fin(b + 38u), fin(b + 39u));
+    let st = BondState(vin(b + 40u), BondSprings(vin(b + 43u), vin(b + 46u), vin(b + 49u)), fin(b + 52u), input[b + 53u], input[b + 54u]);
+    let r = bond_step(model, c, input[b + 19u], e, st, fin(b + 55u), vec2<u32>(input[b + 56u], input[b + 57u]));
     let o = k * 28u;
     vout(o, r.forces.force_on_a);
     vout(o + 3u, r.forces.torque_on_a);

@@ -6,6 +6,7 @@ struct CrackLimits {
     shear_yield_stress: f32,
     weakening: f32,
     breakage_strain: f32,
+    plastic_fraction: f32,
 }
 
 struct CrackStream {
@@ -23,6 +24,10 @@ fn bond_microcracking(limits: CrackLimits, stream: CrackStream, t: Trial, c: Bon
     var springs = t.springs;
     var cracks = 0u;
     var released = 0.0;
+    if limits.plastic_fraction > 0.0 {
+        let cap = limits.plastic_fraction * c.youngs * limits.breakage_strain;
+        plastic_strain = return_mapping(t.strain, plastic_strain, c.youngs, cap, F32_MAX);
+    }
 
     let sigma = c.youngs * (t.strain - plastic_strain);
     let limit = select(limits.compression_ratio * limits.yield_stress, limits.yield_stress, sigma >= 0.0);

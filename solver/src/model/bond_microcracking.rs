@@ -7,8 +7,10 @@
 //! is permanent and later loading starts from the weakened state. The shear spring cracks likewise:
 //! ξ_b *= w·U when the shear stress G_b|ξ_b|/L₀ exceeds Y_s. At most one crack per mode and step;
 //! each crack draws the next number of the bond's stream. The bond breaks when ε ≥ ε_break.
+//! With `plastic_fraction` f_p > 0 the tensile normal stress is first capped at f_p·E_b·ε_break by
+//! the elastoplastic return mapping (the `plasticity` effect); cracks then test the capped stress.
 
-use super::bond_elastoplastic::strain_failure;
+use super::bond_elastoplastic::{return_mapping, strain_failure};
 use super::bond_frame::{BondConstants, LawResult, Trial};
 use super::counter_rng::uniform;
 
@@ -25,6 +27,8 @@ crate::parameters! {
         weakening: f64 = Required, "1", Closed(0.0, 1.0);
         /// ε_break: breakage strain in tension
         breakage_strain: f64 = Required, "1", Positive;
+        /// f_p: tensile stress capped at f_p·E_b·ε_break by a return mapping (the `plasticity` effect); 0 = off
+        plastic_fraction: f64 = Value(0.0), "1", Closed(0.0, 0.95);
     }
 }
 
@@ -51,6 +55,11 @@ pub fn bond_microcracking(
     let mut cracks = 0;
     let mut released = 0.0;
     let draw = |cracks: u32| uniform(stream.seed, stream.bond, stream.events.wrapping_add(cracks));
+    if limits.plastic_fraction > 0.0 {
+        // Perfectly plastic above the cap in tension only; unloading is elastic from the kept ε_p.
+        let cap = limits.plastic_fraction * c.youngs * limits.breakage_strain;
+        plastic_strain = return_mapping(t.strain, plastic_strain, c.youngs, cap, f64::INFINITY);
+    }
 
     let sigma = c.youngs * (t.strain - plastic_strain);
     let limit = if sigma >= 0.0 {
@@ -99,6 +108,7 @@ mod tests {
             shear_yield_stress: 1e6,
             weakening: 0.8,
             breakage_strain: 0.01,
+            plastic_fraction: 0.0,
         }
     }
 
@@ -170,5 +180,41 @@ mod tests {
         assert_eq!((f.mode, f.ratio), (FailureMode::Tension, 1.0));
         let t = Trial { strain: -0.5, ..t };
         assert_eq!(bond_microcracking(&limits(), &STREAM, &t, &c).failure, None);
+    }
+
+    /// The `plasticity` effect: tension above f_p·E_b·ε_break flows (ε_p grows, the stress stays
+    /// at the cap, no crack since the cap is below Y), unloading is elastic with the full modulus,
+    /// and the bond still breaks at ε_break of total strain.
+    #[test]
+    fn the_plastic_cap_holds_the_tensile_stress_and_unloads_elastically() {
+        let c = constants();
+        // Cap 0.15 · 1e9 · 0.01 = 1.5 MPa, below Y = 2 MPa.
+        let l = CrackLimits {
+            plastic_fraction: 0.15,
+            ..limits()
+        };
+        let cap = 0.15 * c.youngs * l.breakage_strain;
+        let t = Trial {
+            strain: 0.004,
+            plastic_strain: 0.0,
+            springs: BondSprings::default(),
+        };
+        let r = bond_microcracking(&l, &STREAM, &t, &c);
+        assert_eq!(r.cracks, 0);
+        assert!((c.youngs * (t.strain - r.plastic_strain) - cap).abs() < 1e-9 * cap);
+        assert!((r.loads.f_n - cap * c.section.area).abs() < 1e-9 * cap * c.section.area);
+        // Unloading by Δε = 1e-3 from the flowed state drops the stress by E·Δε.
+        let back = Trial {
+            strain: 0.003,
+            plastic_strain: r.plastic_strain,
+            ..t
+        };
+        let u = bond_microcracking(&l, &STREAM, &back, &c);
+        assert_eq!(u.plastic_strain, r.plastic_strain);
+        assert!((c.youngs * (back.strain - u.plastic_strain) - (cap - 1e6)).abs() < 1e-6 * cap);
+        // Without the cap the same trial cracks; with it the bond still breaks at ε_break.
+        assert_eq!(bond_microcracking(&limits(), &STREAM, &t, &c).cracks, 1);
+        let at_break = Trial { strain: 0.01, ..t };
+        assert!(bond_microcracking(&l, &STREAM, &at_break, &c).failure.is_some());
     }
 }
