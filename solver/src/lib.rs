@@ -8,6 +8,7 @@
 pub mod agglomerate;
 pub mod backend;
 pub mod cpu;
+pub mod effects;
 pub mod error;
 pub mod gpu;
 pub mod health;

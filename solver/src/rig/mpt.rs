@@ -4,6 +4,7 @@
 
 use super::place::{add_agglomerate, AgglomerateMaterials};
 use crate::agglomerate::Agglomerate;
+use crate::effects::Effects;
 use crate::error::{positive, SolverError};
 use crate::model::timestep;
 use crate::scene::{MaterialId, Scene, WallId, WallShape};
@@ -199,6 +200,8 @@ impl MptRun {
         if base.options.gravity == DVec3::ZERO {
             base.options.gravity = DVec3::new(0.0, 0.0, -9.81);
         }
+        // Effects first: bond damping enters the time-step advisor.
+        Effects::apply(&mut base)?;
         base.options.dt = Some(config.dt_safety * timestep::advise(&base).critical);
         Ok(MptBed {
             scene: base,

@@ -2,6 +2,7 @@
 //! bonds of the model chosen for each bond class.
 
 use crate::agglomerate::{Agglomerate, BondClass, PrimaryKind};
+use crate::effects::Coating;
 use crate::error::{positive, SolverError};
 use crate::scene::{BondModelId, MaterialId, ParticleId, Scene};
 use glam::DVec3;
@@ -20,6 +21,39 @@ pub struct AgglomerateMaterials {
     pub bond_diameter_ratio: f64,
 }
 
+/// The `coating` effect: bonds with both centres at r ≥ R − t from the agglomerate's centre (R
+/// = D/2, t = thickness · R) take a bond model with Young's modulus × stiffening.
+struct CoatingShell {
+    inner: f64,
+    stiffening: f64,
+}
+
+impl CoatingShell {
+    fn new(c: Coating, agg: &Agglomerate) -> Self {
+        let big_r = 0.5 * agg.diameter;
+        CoatingShell {
+            inner: big_r - c.thickness * big_r,
+            stiffening: c.stiffening,
+        }
+    }
+
+    /// Whether primary `k` lies in the shell (generator positions are about the centre).
+    fn holds(&self, agg: &Agglomerate, k: u32) -> bool {
+        agg.positions[k as usize].length() >= self.inner
+    }
+
+    /// The stiffened twin of `model`, added to the scene on first use (and shared by every
+    /// agglomerate of a bed).
+    fn stiffened(&self, scene: &mut Scene, model: BondModelId) -> BondModelId {
+        let mut stiff = scene.bond_models[model.index()];
+        stiff.youngs *= self.stiffening;
+        match scene.bond_models.iter().position(|m| *m == stiff) {
+            Some(k) => BondModelId(k as u32),
+            None => scene.add_bond_model(stiff),
+        }
+    }
+}
+
 /// Adds the agglomerate with its centre at `center`; returns the range of new particle indices.
 pub fn add_agglomerate(
     scene: &mut Scene,
@@ -36,11 +70,17 @@ pub fn add_agglomerate(
         };
         scene.add_sphere(center + agg.positions[k], agg.radii[k], material)?;
     }
+    let shell = scene.effects.coating.map(|c| CoatingShell::new(c, agg));
     for &(i, j, class) in &agg.bonds {
-        let model = match class {
+        let mut model = match class {
             BondClass::Core => m.core_bond,
             BondClass::Coating => m.coating_bond,
         };
+        if let Some(shell) = &shell {
+            if shell.holds(agg, i) && shell.holds(agg, j) {
+                model = shell.stiffened(scene, model);
+            }
+        }
         let d = 2.0 * agg.radii[i as usize].min(agg.radii[j as usize]) * m.bond_diameter_ratio;
         scene.add_bond(
             ParticleId((first + i as usize) as u32),

@@ -5,6 +5,7 @@
 
 use super::place::{add_agglomerate, AgglomerateMaterials};
 use crate::agglomerate::Agglomerate;
+use crate::effects::Effects;
 use crate::error::{non_negative, positive, SolverError};
 use crate::model::timestep;
 use crate::scene::{MaterialId, Scene, WallId, WallShape};
@@ -200,6 +201,8 @@ impl SptRun {
                 DVec3::new(reach, reach, top_point.z + reach),
             ));
         }
+        // Effects first: bond damping enters the time-step advisor.
+        Effects::apply(&mut base)?;
         let advice = timestep::advise(&base);
         let dt = config.dt_safety * advice.critical;
         base.options.dt = Some(dt);

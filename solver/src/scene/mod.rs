@@ -21,6 +21,7 @@ pub use options::Options;
 pub use particles::Particles;
 pub use walls::{Wall, WallMotion, WallShape};
 
+use crate::effects::Effects;
 use crate::error::{positive, SolverError};
 use glam::DVec3;
 
@@ -34,6 +35,9 @@ pub struct Scene {
     pub bonds: Bonds,
     pub contacts: Contacts,
     pub options: Options,
+    /// The effects of the effect library switched on (effects/mod.rs); rigs and the first advance
+    /// apply them.
+    pub effects: Effects,
     /// Simulated time [s].
     pub time: f64,
     pub steps: u64,

@@ -16,6 +16,9 @@ pub struct Options {
     /// Whether the total normal force may become attractive (damping pulling the pair together
     /// while it separates). Off by default: a contact can only push (physics.md §2).
     pub attractive_normal: bool,
+    /// Constant attraction F_ad [N] of touching primaries whose bond broke (the `adhesion`
+    /// effect, model/adhesion.rs); 0 = off.
+    pub adhesion_force: f64,
     /// Seed of the scene's counter-based random numbers.
     pub seed: u64,
     /// Health checks run every this many steps.
@@ -33,6 +36,7 @@ impl Default for Options {
             skin: None,
             bonded_contact: true,
             attractive_normal: false,
+            adhesion_force: 0.0,
             seed: 0,
             health_interval: 50,
             domain: None,
