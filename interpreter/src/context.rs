@@ -26,6 +26,8 @@ pub struct RunContext {
 struct Record {
     outputs: Vec<PathBuf>,
     seeds: Vec<u64>,
+    /// Each distinct set of effects the rigs ran with.
+    effects: Vec<serde_json::Value>,
     notes: serde_json::Map<String, serde_json::Value>,
     /// One series per `.pvd` path, so that repeated saves with the same stem extend one series.
     vtk: HashMap<PathBuf, VtkSeries>,
@@ -83,6 +85,13 @@ impl RunContext {
         }
     }
 
+    pub fn used_effects(&self, effects: &serde_json::Value) {
+        let mut r = self.record();
+        if !r.effects.contains(effects) {
+            r.effects.push(effects.clone());
+        }
+    }
+
     pub fn note(&self, key: &str, value: serde_json::Value) {
         self.record().notes.insert(key.to_string(), value);
     }
@@ -132,6 +141,9 @@ impl RunContext {
             .and_then(|v| v.as_object().cloned())
             .unwrap_or_default();
         manifest.seed = r.seeds.first().copied();
+        if !r.effects.is_empty() {
+            manifest.extra.insert("effects".into(), r.effects.clone().into());
+        }
         if r.seeds.len() > 1 {
             manifest.extra.insert("seeds".into(), r.seeds.clone().into());
         }

@@ -39,8 +39,8 @@ enum Command {
     Script(run::ScriptArgs),
     /// An interactive session: history, multi-line input, Tab completion, help(name).
     Repl(repl::ReplArgs),
-    /// Version, backends and the GPU adapters found.
-    Info,
+    /// Version, backends and the GPU adapters found; `--effects` lists the effect library.
+    Info(info::InfoArgs),
     /// Throughput and memory figures (cases: contacts, bonds, spt, batch, mpt-scale).
     Bench(bench::BenchArgs),
 }
@@ -80,7 +80,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Script(args) => quiet_panics(|| run::run(&args)),
         Command::Repl(args) => quiet_panics(|| repl::run(&args)),
-        Command::Info => info::run().map_err(Failure::Run),
+        Command::Info(args) => info::run(&args).map_err(Failure::Run),
         Command::Bench(args) => bench::run(&args).map_err(Failure::Run),
     };
     match result {

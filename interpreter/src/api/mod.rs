@@ -4,6 +4,7 @@
 pub mod agglomerate;
 pub mod bond;
 pub mod curve;
+pub mod effects;
 pub mod io;
 pub mod material;
 pub mod particle;
@@ -44,4 +45,5 @@ pub fn register(engine: &mut Engine) {
     ] {
         engine.register_global_module(module.into());
     }
+    engine.register_fn("effect_names", effects::effect_names);
 }

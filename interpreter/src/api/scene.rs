@@ -1,6 +1,7 @@
 //! `scene(#{ backend, seed, ... })`: a simulation. Scripts hold it through [`SceneRef`], a shared
 //! handle, so that particle, wall and bond handles taken from it read and write the same scene.
 
+use super::effects::read_effects;
 use super::material::MaterialValue;
 use super::vec3::Vec3;
 use super::{agglomerate, bond, particle, wall};
@@ -10,6 +11,7 @@ use crate::errors::{guarded, script_error, OrScript, ScriptResult};
 use crate::frames;
 use crate::options::OptionMap;
 use crate::progress::Progress;
+use dembpm_solver::effects::Effects;
 use dembpm_solver::error::{in_range, positive};
 use dembpm_solver::model::timestep;
 use dembpm_solver::scene::{BondModel, BondModelId, Interaction, Material, MaterialId, Scene};
@@ -111,6 +113,10 @@ fn step(s: &mut SceneRef, n: INT) -> ScriptResult<()> {
     let steps =
         u64::try_from(n).map_err(|_| script_error(format!("step: the step count must be >= 0, got {n}")))?;
     let mut st = s.write();
+    if !st.scene.started {
+        // A scene built by hand gets its effects when it starts (rigs apply them themselves).
+        Effects::apply(&mut st.scene).or_script()?;
+    }
     let mut progress = Progress::new("step", steps);
     let mut done = 0;
     while done < steps {
@@ -204,7 +210,14 @@ impl CustomType for SceneRef {
 
 /// Reads `scene(#{...})` options into a scene state; also used by rigs that take a base scene.
 pub fn new_scene(ctx: &NativeCallContext, opts: &Map) -> ScriptResult<SceneState> {
-    let known = ["backend", "seed", "bonded_contact", "attractive_normal", "skin"];
+    let known = [
+        "backend",
+        "seed",
+        "bonded_contact",
+        "attractive_normal",
+        "skin",
+        "effects",
+    ];
     let o = OptionMap::new(ctx.engine(), "scene", opts, &known)?;
     let run = RunContext::of(ctx);
     let backend = match o.text_opt("backend")? {
@@ -218,6 +231,9 @@ pub fn new_scene(ctx: &NativeCallContext, opts: &Map) -> ScriptResult<SceneState
     scene.options.bonded_contact = o.flag_or("bonded_contact", scene.options.bonded_contact)?;
     scene.options.attractive_normal = o.flag_or("attractive_normal", scene.options.attractive_normal)?;
     scene.options.skin = o.positive_opt("skin")?;
+    if let Some(map) = o.map_opt("effects")? {
+        scene.effects = read_effects(ctx.engine(), "scene", &map)?;
+    }
     run.used_seed(scene.options.seed);
     Ok(SceneState { scene, backend })
 }

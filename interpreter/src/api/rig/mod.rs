@@ -7,6 +7,7 @@ pub mod mpt;
 pub mod spt;
 
 use super::agglomerate::{scene_materials, AgglomerateValue};
+use super::effects::{effects_json, read_effects};
 use super::material::MaterialValue;
 use super::scene::{read_interaction, SceneRef, SceneState};
 use crate::backend::BackendKind;
@@ -22,8 +23,9 @@ use rhai::{Dynamic, NativeCallContext};
 use std::path::PathBuf;
 
 /// Keys every rig reads (besides its wall material and its own settings).
-pub const SHARED_KEYS: [&str; 7] = [
+pub const SHARED_KEYS: [&str; 8] = [
     "agglomerate",
+    "effects",
     "scene",
     "contact",
     "seed",
@@ -87,6 +89,12 @@ pub fn prepare(ctx: &NativeCallContext, what: &str, o: &OptionMap, wall_key: &st
     }
     state.scene.options.seed = o.count_or("seed", state.scene.options.seed)?;
     RunContext::of(ctx).used_seed(state.scene.options.seed);
+    // The rig's effects switch on over those of its base scene.
+    if let Some(map) = o.map_opt("effects")? {
+        let given = read_effects(o.engine(), what, &map)?;
+        state.scene.effects = state.scene.effects.merged(&given);
+    }
+    RunContext::of(ctx).used_effects(&effects_json(&state.scene.effects));
     let materials = scene_materials(&mut state, agglomerate.assignment()?)?;
     let wall = state.material_id(&wall.0)?;
     fill_contacts(
