@@ -128,6 +128,10 @@ fn dt_report(s: &mut SceneRef) -> Map {
     let mut m = Map::new();
     m.insert("rayleigh".into(), r.rayleigh.into());
     m.insert("bond".into(), r.bond.map_or(Dynamic::UNIT, Dynamic::from));
+    m.insert(
+        "bond_damping".into(),
+        r.bond_damping.map_or(Dynamic::UNIT, Dynamic::from),
+    );
     m.insert("hertz".into(), r.hertz.map_or(Dynamic::UNIT, Dynamic::from));
     m.insert("critical".into(), r.critical.into());
     m.insert("limiting".into(), r.limiting.into());
