@@ -63,6 +63,21 @@ catalogue! {
     key_of_another_bond_model:
         "bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6,\n  shear_strength: 1.0e6, weakening: 0.5 });", []
         => ["unknown key `weakening`"] at 3;
+    unknown_effect:
+        "let s = scene(#{ effects: #{ magic: #{ strength: 1.0 } } });", []
+        => ["unknown effect `magic`", "compliance", "wall_friction"] at 3;
+    unknown_effect_key:
+        "let s = scene(#{ effects: #{ adhesion: #{ strength: 1.0 } } });", []
+        => ["unknown key `strength`", "force"] at 3;
+    effect_value_out_of_range:
+        "let s = scene(#{ effects: #{ plasticity: #{ fraction: 1.5 } } });", []
+        => ["`fraction`", "1.5", "(0, 0.95)"] at 3;
+    effect_parameters_not_a_map:
+        "let s = scene(#{ effects: #{ rolling: 0.1 } });", []
+        => ["effect `rolling` must be a map", "friction"] at 3;
+    missing_effect_parameter:
+        "let s = scene(#{ effects: #{ coating: #{ thickness: 0.2 } } });", []
+        => ["missing key `stiffening`"] at 3;
     weakening_out_of_range:
         "bond_model(\"microcracking\", #{ youngs: 1.0e9, poisson: 0.3, yield_stress: 1.0e6,\n  weakening: 1.5, breakage_strain: 0.003 });", []
         => ["`weakening`", "1.5"] at 3;

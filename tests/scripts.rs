@@ -300,6 +300,57 @@ fn a_batch_gives_the_results_of_single_runs() {
     assert!(run.stdout.contains("same"));
 }
 
+/// Effects reach a rig through its `effects` option (on top of the base scene's), change the run,
+/// and are recorded in the manifest; `dembpm info --effects` lists the whole library.
+#[test]
+fn rig_effects_change_the_run_and_are_recorded() {
+    let dir = scratch("effects");
+    let source = r#"
+        import "rigs" as rigs;
+        let m = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
+        let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
+        let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: m,
+            bond: bond_model("microcracking", #{ youngs: 502.0 * MPa, poisson: 0.2, yield_stress: 1.0 * MPa,
+                                                 weakening: 0.5, breakage_strain: 0.0033 }) });
+        let s = scene(#{ effects: #{ rolling: #{ friction: 0.1 } } });
+        let opts = #{ agglomerate: agg, plate_material: steel, scene: s, speed: 1.0, max_displacement: 0.03 * mm,
+                      contact: #{ restitution: 0.5, sliding_friction: 0.5 } };
+        let plain = rigs::spt(opts);
+        opts.effects = #{ coating: #{ thickness: 0.3, stiffening: 3.0 } };
+        let coated = rigs::spt(opts);
+        if coated.curve.y == plain.curve.y { throw "the coating changed nothing"; }
+        print(`${effect_names().len()} effects`);
+    "#;
+    let run = script(&dir, "effects.rhai", source, &["--backend", "cpu"]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    assert!(run.stdout.contains("8 effects"), "{}", run.stdout);
+    let m = manifest(&dir.join("out"));
+    let sets = m["extra"]["effects"].as_array().expect("effects in the manifest");
+    assert_eq!(sets.len(), 2, "{sets:?}");
+    assert_eq!(sets[0]["rolling"]["friction"], 0.1);
+    assert_eq!(sets[1]["coating"]["stiffening"], 3.0);
+    assert_eq!(sets[1]["rolling"]["friction"], 0.1, "the scene's effects stay on");
+    let info = dembpm(&["info", "--effects"], &dir, "");
+    assert_eq!(info.code, 0, "{}", info.all());
+    for name in [
+        "compliance",
+        "rolling",
+        "plasticity",
+        "viscosity",
+        "coating",
+        "adhesion",
+        "size_spread",
+        "wall_friction",
+    ] {
+        assert!(
+            info.stdout.contains(&format!("  {name}: ")),
+            "{name} missing:\n{}",
+            info.stdout
+        );
+    }
+    assert!(info.stdout.contains("stiffness [N/m] in > 0"), "{}", info.stdout);
+}
+
 #[test]
 fn a_failed_batch_member_yields_a_map_with_error() {
     let dir = scratch("batch_error");

@@ -134,7 +134,7 @@ pub const EFFECTS: [EffectEntry; 8] = [
     },
     EffectEntry {
         name: "viscosity",
-        doc: "viscous damping ratio ζ of all bond springs (2ζ√(m*k) dashpots)",
+        doc: "viscous damping ratio ζ of all four bond springs (dashpots at ζ times each spring's critical value, model/bond_damping.rs)",
         signature: "force rises with plate speed",
         params: Viscosity::PARAMS,
     },

@@ -16,8 +16,8 @@ pub struct BondModel {
     pub youngs: f64,
     pub poisson: f64,
     pub law: BondLaw,
-    /// Viscous bond damping ratio ζ (dimensionless, 0 = off): a dashpot 2ζ√(m* k) beside each
-    /// bond spring (model/bond_damping.rs).
+    /// Viscous bond damping ratio ζ (dimensionless, 0 = off): a dashpot at ζ times the critical
+    /// value beside each bond spring, with the inertia of that spring's mode (model/bond_damping.rs).
     pub damping: f64,
 }
 
