@@ -32,11 +32,13 @@ fn parameters() {
     }
 }
 
-// The test itself: agglomerate size and seed, plate speed, sampling and stop. The defaults are the
-// papers' particle (D = 2.28 mm, primaries 0.25 mm) at the rig's quasi-static speed.
+// The test itself: agglomerate size and seed, plate speed, sampling and stop, and the effects of
+// the effect library switched on (`effects: #{ rolling: #{ friction: 0.05 } }`, see
+// `dembpm info --effects`). The defaults are the papers' particle (D = 2.28 mm, primaries
+// 0.25 mm) at the rig's quasi-static speed, without effects.
 fn rig() {
     #{ diameter: 2.28e-3, primary_diameter: 0.25e-3, seed: 1, speed: 0.05, max_displacement: 0.4e-3,
-       sample_spacing: 1.0e-6, dt_safety: 0.1, stop_fraction: 0.08 }
+       sample_spacing: 1.0e-6, dt_safety: 0.1, stop_fraction: 0.08, effects: #{} }
 }
 
 private fn checked(p, defaults, what) {
@@ -75,7 +77,7 @@ fn spt_options(p, r) {
                                 bond_diameter_ratio: p.bond_diameter_ratio, seed: r.seed });
     #{ agglomerate: agg, plate_material: steel, scene: s, seed: r.seed, speed: r.speed,
        max_displacement: r.max_displacement, sample_spacing: r.sample_spacing,
-       dt_safety: r.dt_safety, stop_fraction: r.stop_fraction }
+       dt_safety: r.dt_safety, stop_fraction: r.stop_fraction, effects: r.effects }
 }
 
 // One single-particle test per parameter map, as one batch (all CPU cores or one GPU

@@ -237,7 +237,7 @@ fn an_interrupted_sweep_resumes_without_losing_or_repeating_rows() {
 
     let kept = kill_once_rows_exist(&cut, 2);
     assert!(
-        kept >= 2 && kept < 8,
+        (2..8).contains(&kept),
         "the sweep was interrupted with {kept} rows written"
     );
     let resumed = dembpm(&SWEEP_ARGS, &cut, "");

@@ -75,7 +75,7 @@ fn advance(scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
         wall_pass::sum_and_move(scene, dt);
         scene.time += dt;
         scene.steps += 1;
-        if scene.steps % scene.options.health_interval.max(1) == 0 {
+        if scene.steps.is_multiple_of(scene.options.health_interval.max(1)) {
             health::check(scene, &domain)?;
             scene.contacts.peak_overlap = 0.0;
         }

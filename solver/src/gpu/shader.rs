@@ -207,7 +207,7 @@ mod tests {
         let cases: Vec<&str> = src
             .lines()
             .filter_map(|l| l.trim().strip_prefix("case "))
-            .map(|l| l.trim_end_matches(|c| c == ':' || c == '{' || c == ' '))
+            .map(|l| l.trim_end_matches([':', '{', ' ']))
             .collect();
         let laws: Vec<String> = BOND_LAWS
             .iter()

@@ -226,7 +226,7 @@ mod tests {
     }
 
     fn bonded_pair(damping: f64) -> Scene {
-        use crate::scene::{BondLaw, BondModel, Material};
+        use crate::scene::{BondLaw, BondModel, ElasticLimits, Material};
         use glam::DVec3;
         let mut s = Scene::new();
         let m = s.add_material(Material::new("m", 400.0, 502e6, 0.2).unwrap());
@@ -235,10 +235,10 @@ mod tests {
         let model = s.add_bond_model(BondModel {
             youngs: 502e6,
             poisson: 0.2,
-            law: BondLaw::Elastic {
+            law: BondLaw::Elastic(ElasticLimits {
                 tensile_strength: 1e9,
                 shear_strength: 1e9,
-            },
+            }),
             damping,
         });
         s.add_bond(a, b, 0.2e-3, model).unwrap();

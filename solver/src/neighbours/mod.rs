@@ -91,7 +91,7 @@ fn build_pairs(particles: &Particles, skin: f64) -> PairList {
     list.j.reserve(total);
     list.offsets.push(0);
     for (i, js) in per_particle.into_iter().enumerate() {
-        list.i.extend(std::iter::repeat(i as u32).take(js.len()));
+        list.i.extend(std::iter::repeat_n(i as u32, js.len()));
         list.j.extend(js);
         list.offsets.push(list.j.len() as u32);
     }

@@ -340,13 +340,16 @@ pub fn breakage_peak(s: &[SptSample], drop: f64) -> (usize, f64) {
     best
 }
 
+/// Advances a batch of scenes by a number of steps, one result per scene.
+pub type AdvanceBatch<'a> = dyn FnMut(&mut [Scene], u64) -> Vec<Result<(), SolverError>> + 'a;
+
 /// Advances a set of runs sample by sample until all have stopped. `advance` moves a batch of
 /// scenes by a number of steps and answers per scene (one GPU submission, or CPU threads); a run
 /// whose scene fails stops with that error while the others go on. `progress` hears the number
 /// of finished runs and the largest displacement reached.
 pub fn run_batch(
     runs: &mut [SptRun],
-    advance: &mut dyn FnMut(&mut [Scene], u64) -> Vec<Result<(), SolverError>>,
+    advance: &mut AdvanceBatch,
     progress: &mut dyn FnMut(usize, f64),
 ) -> Vec<Result<(), SolverError>> {
     let mut status: Vec<Result<(), SolverError>> = runs.iter().map(|_| Ok(())).collect();

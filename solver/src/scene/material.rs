@@ -17,7 +17,7 @@ pub struct Material {
 impl Material {
     pub fn new(name: &str, density: f64, youngs: f64, poisson: f64) -> Result<Self, SolverError> {
         positive("density", density)?;
-        if !(youngs > 0.0) || youngs.is_nan() {
+        if youngs.is_nan() || youngs <= 0.0 {
             return Err(SolverError::invalid("youngs", youngs, "must be > 0"));
         }
         // ν < 0.5 keeps the bulk modulus finite; auxetic materials (ν < 0) are not granular media.

@@ -177,7 +177,7 @@ impl Scene {
         let (a, b) = if a < b { (a, b) } else { (b, a) };
         let d = self.particles.position[b.index()] - self.particles.position[a.index()];
         let length = d.length();
-        if !(length > 0.0) {
+        if length.is_nan() || length <= 0.0 {
             return Err(SolverError::invalid(
                 "b",
                 b.0,
