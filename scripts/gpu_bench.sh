@@ -48,7 +48,7 @@ if grep -q "software" "$out/info.log"; then
     echo "   the best adapter is a software one: the GPU figures would not be the GPU's" | tee -a "$out/summary.txt"
     failed=1
 fi
-stage gpu-tests 300 cargo test --release --test gpu_validation --test backend_agreement --test model_agreement
+stage gpu-tests 300 cargo test --release --test gpu_validation --test backend_agreement --test 'agree_*'
 stage gpu-unit-tests 180 cargo test --release -p dembpm-solver --lib gpu::
 stage bench-contacts-bonds 240 "$bin" bench contacts bonds --backend gpu --json
 stage bench-batch 240 "$bin" bench batch --backend gpu --json --repeats 1

@@ -1,9 +1,11 @@
 //! Host mirrors of the structs in shaders/layout.wgsl and shaders/model/*.wgsl, byte for byte.
 //! WGSL aligns a vec4 to 16 bytes, so every vec4 field sits at a multiple of 16 and each struct
-//! is padded to its alignment; the test at the end checks every field offset against naga's own
-//! layout of the WGSL text.
+//! is padded to its alignment. [`check_wgsl_layout`] compares a host struct with naga's own
+//! layout of the WGSL text: the test at the end runs it on every struct here, probe.rs on its
+//! records.
 
 use bytemuck::{Pod, Zeroable};
+use wgpu::naga;
 
 #[repr(C)]
 #[derive(Copy, Clone, Debug, Default, PartialEq, Pod, Zeroable)]
@@ -227,6 +229,43 @@ pub fn floats3(u: [u32; 3]) -> [f32; 3] {
     u.map(f32::from_bits)
 }
 
+/// Compares a host struct (`size` bytes, `fields` as (name, byte offset)) with the WGSL struct
+/// `name` of `module`: the Rust size must be the WGSL array stride, and the field names and
+/// offsets the same. Says what differs.
+pub fn check_wgsl_layout(
+    module: &naga::Module,
+    layouter: &naga::proc::Layouter,
+    name: &str,
+    size: usize,
+    fields: &[(&str, usize)],
+) -> Result<(), String> {
+    let (handle, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .ok_or_else(|| format!("struct {name} missing from WGSL"))?;
+    let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        return Err(format!("{name} is not a struct"));
+    };
+    // An array stride is the size rounded up to the alignment: that is what Rust's size is.
+    let stride = layouter[handle].to_stride() as usize;
+    if size != stride {
+        return Err(format!(
+            "{name}: Rust size {size} vs WGSL stride {stride} (span {span})"
+        ));
+    }
+    let wgsl: Vec<(&str, usize)> = members
+        .iter()
+        .map(|m| (m.name.as_deref().unwrap_or(""), m.offset as usize))
+        .collect();
+    if fields != wgsl {
+        return Err(format!(
+            "{name}: field names and offsets differ: Rust {fields:?}, WGSL {wgsl:?}"
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -236,7 +275,6 @@ mod tests {
     use crate::model::bond_microcracking::CrackLimits;
     use crate::model::params::Parameters;
     use std::mem::{offset_of, size_of};
-    use wgpu::naga;
 
     macro_rules! fields {
         ($t:ty { $($f:ident),* $(,)? }) => {
@@ -395,25 +433,7 @@ mod tests {
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).expect("layout");
         for (name, size, fields) in host_layouts() {
-            let (handle, ty) = module
-                .types
-                .iter()
-                .find(|(_, t)| t.name.as_deref() == Some(name))
-                .unwrap_or_else(|| panic!("struct {name} missing from WGSL"));
-            let naga::TypeInner::Struct { members, span } = &ty.inner else {
-                panic!("{name} is not a struct")
-            };
-            // An array stride is the size rounded up to the alignment: that is what Rust's size is.
-            let stride = layouter[handle].to_stride() as usize;
-            assert_eq!(
-                size, stride,
-                "{name}: Rust size {size} vs WGSL stride {stride} (span {span})"
-            );
-            let wgsl: Vec<(&str, usize)> = members
-                .iter()
-                .map(|m| (m.name.as_deref().unwrap_or(""), m.offset as usize))
-                .collect();
-            assert_eq!(fields, wgsl, "{name}: field names and offsets differ");
+            check_wgsl_layout(&module, &layouter, name, size, &fields).unwrap_or_else(|e| panic!("{e}"));
         }
     }
 }

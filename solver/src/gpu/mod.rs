@@ -9,7 +9,7 @@
 //! offset (shaders/layout.wgsl), so x += v·Δt keeps small steps and nearby positions subtract
 //! exactly in their integer part; bond stretches come from exact integer squares (bond.wgsl);
 //! velocities, forces, springs and stresses are f32. What remains is f32 round-off in the force
-//! laws (≤ 1e-5 relative per evaluation, tests/model_agreement.rs) and in an overlap, which is a
+//! laws (≤ 1e-5 relative per evaluation, tests/agree_*.rs) and in an overlap, which is a
 //! difference of lengths of the size of the radii: its relative error is about 4ε₃₂·R/δ
 //! (ε₃₂ = 2⁻²⁴), so 5e-5 at the peak of a 0.1 m sphere that overlaps by 5e-4 of its radius and far
 //! less for grains. tests/gpu_validation.rs measures the errors against the CPU backend.

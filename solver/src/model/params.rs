@@ -247,6 +247,12 @@ macro_rules! parameters {
             pub const FIELDS: &'static [&'static str] = &[$(stringify!($field)),*];
         }
 
+        impl $crate::gpu::probe::WgslType for $gpu {
+            fn wgsl() -> String {
+                stringify!($name).into()
+            }
+        }
+
         impl $crate::model::params::Parameters for $name {
             const PARAMS: &'static [$crate::model::params::Param] = {
                 #[allow(unused_imports)]

@@ -1,0 +1,302 @@
+//! hertz_mindlin.rs against shaders/model/hertz_mindlin.wgsl; gates and the skip rule:
+//! agree_support.
+
+mod agree_support;
+mod gpu_support;
+
+use agree_support::{device, log_uniform, r32, rel, v32, worst_of, GATE, RANDOM_CASES};
+use dembpm_solver::gpu::layout::PairConstants as PairConstants32;
+use dembpm_solver::gpu::layout::{from_v3, v3};
+use dembpm_solver::gpu::probe;
+use dembpm_solver::model::hertz_mindlin::{hertz_mindlin, ContactInput, ContactOutput};
+use dembpm_solver::probe_record;
+use dembpm_solver::scene::PairConstants;
+use dembpm_solver::DVec3;
+use dembpm_tests::rng::SplitMix64;
+
+#[derive(Clone, Copy)]
+struct HmCase {
+    c: PairConstants,
+    inp: ContactInput,
+    xi: DVec3,
+    dt: f64,
+    attractive: bool,
+}
+
+probe_record! {
+    struct HmIn {
+        c: PairConstants32,
+        n: [f32; 3],
+        overlap: f32,
+        arm_i: f32,
+        arm_j: f32,
+        v_rel: [f32; 3],
+        omega_rel: [f32; 3],
+        r_star: f32,
+        m_star: f32,
+        inertia: [f32; 2],
+        xi: [f32; 3],
+        dt: f32,
+        attractive: u32,
+    }
+}
+
+probe_record! {
+    struct HmOut {
+        force_on_j: [f32; 3],
+        torque_on_i: [f32; 3],
+        torque_on_j: [f32; 3],
+        tangential: [f32; 3],
+    }
+}
+
+const HM_PROBE: &str = r#"
+fn probe(i: ProbeIn) -> ProbeOut {
+    let inp = ContactInput(v3(i.n), i.overlap, i.arm_i, i.arm_j, v3(i.v_rel), v3(i.omega_rel), i.r_star, i.m_star, vec2<f32>(i.inertia[0], i.inertia[1]));
+    let out = hertz_mindlin(i.c, inp, v3(i.xi), i.dt, i.attractive);
+    return ProbeOut(a3(out.force_on_j), a3(out.torque_on_i), a3(out.torque_on_j), a3(out.tangential));
+}
+"#;
+
+impl HmCase {
+    /// The same case with every input rounded to f32.
+    fn rounded(mut self) -> Self {
+        let c = &mut self.c;
+        for x in [
+            &mut c.e_star,
+            &mut c.g_star,
+            &mut c.beta,
+            &mut c.mu_s,
+            &mut c.mu_r,
+            &mut c.tangential_ratio,
+        ] {
+            *x = r32(*x);
+        }
+        let i = &mut self.inp;
+        i.n = v32(i.n);
+        i.v_rel = v32(i.v_rel);
+        i.omega_rel = v32(i.omega_rel);
+        for x in [
+            &mut i.overlap,
+            &mut i.arm_i,
+            &mut i.arm_j,
+            &mut i.r_star,
+            &mut i.m_star,
+        ] {
+            *x = r32(*x);
+        }
+        i.inertia = i.inertia.map(r32);
+        self.xi = v32(self.xi);
+        self.dt = r32(self.dt);
+        self
+    }
+
+    fn record(&self) -> HmIn {
+        let i = &self.inp;
+        HmIn {
+            c: (&self.c).into(),
+            n: v3(i.n),
+            overlap: i.overlap as f32,
+            arm_i: i.arm_i as f32,
+            arm_j: i.arm_j as f32,
+            v_rel: v3(i.v_rel),
+            omega_rel: v3(i.omega_rel),
+            r_star: i.r_star as f32,
+            m_star: i.m_star as f32,
+            // An infinite inertia (a wall) goes to the shader as F32_MAX, as the wall pass sends it.
+            inertia: i.inertia.map(|x| x.min(f32::MAX as f64) as f32),
+            xi: v3(self.xi),
+            dt: self.dt as f32,
+            attractive: self.attractive as u32,
+        }
+    }
+
+    fn run(&self) -> ContactOutput {
+        hertz_mindlin(&self.c, &self.inp, self.xi, self.dt, self.attractive)
+    }
+
+    /// True if nudging the friction or the normal velocity by 1e-4 switches a branch.
+    fn near_threshold(&self) -> bool {
+        let base = self.run();
+        let mut nudged = *self;
+        let far = |alt: HmCase| {
+            let o = alt.run();
+            let scale = base.tangential.length() + o.tangential.length() + 1e-300;
+            (o.tangential - base.tangential).length() > 1e-2 * scale
+                || (o.force_on_j - base.force_on_j).length() > 1e-2 * (base.force_on_j.length() + 1e-300)
+        };
+        nudged.c.mu_s *= 1.0 + 1e-4;
+        let a = far(nudged);
+        nudged.c.mu_s = self.c.mu_s * (1.0 - 1e-4);
+        let b = far(nudged);
+        let mut slower = *self;
+        slower.inp.v_rel *= 1.0 + 1e-4;
+        a || b || far(slower)
+    }
+}
+
+fn constants(e_star: f64, g_ratio: f64, beta: f64, mu_s: f64, mu_r: f64) -> PairConstants {
+    let g_star = e_star * g_ratio;
+    PairConstants {
+        e_star,
+        g_star,
+        beta,
+        mu_s,
+        mu_r,
+        tangential_ratio: (4.0 * g_star / e_star).sqrt(),
+    }
+}
+
+fn random_hm(rng: &mut SplitMix64) -> HmCase {
+    let e_star = log_uniform(rng, 1e7, 2e11);
+    let mu_r = if rng.uniform() < 0.5 {
+        0.0
+    } else {
+        rng.range(0.0, 0.2)
+    };
+    let c = constants(
+        e_star,
+        rng.range(0.3, 0.5),
+        -rng.range(0.0, 1.0),
+        rng.range(0.0, 1.0),
+        mu_r,
+    );
+    let r_i = log_uniform(rng, 1e-4, 0.1);
+    let r_j = r_i * rng.range(0.5, 2.0);
+    let rho = rng.range(500.0, 8000.0);
+    let m = |r: f64| rho * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let (m_i, m_j) = (m(r_i), m(r_j));
+    let overlap = r_i.min(r_j) * log_uniform(rng, 1e-6, 1e-2);
+    let n = rng.unit_vector();
+    let r_star = r_i * r_j / (r_i + r_j);
+    let speed = log_uniform(rng, 1e-4, 10.0);
+    let dt = log_uniform(rng, 1e-8, 1e-5);
+    let s_t = 8.0 * c.g_star * (r_star * overlap).sqrt();
+    let f_n = 4.0 / 3.0 * e_star * r_star.sqrt() * overlap.powf(1.5);
+    // Springs around the Coulomb limit, so that both sticking and sliding occur.
+    let xi = rng.unit_vector() * rng.range(0.0, 2.0) * c.mu_s * f_n / s_t;
+    HmCase {
+        c,
+        inp: ContactInput {
+            n,
+            overlap,
+            arm_i: r_i - 0.5 * overlap,
+            arm_j: r_j - 0.5 * overlap,
+            v_rel: rng.unit_vector() * speed,
+            omega_rel: rng.unit_vector() * speed / r_i * rng.range(0.0, 2.0),
+            r_star,
+            m_star: m_i * m_j / (m_i + m_j),
+            // One case in five is a wall: j's inertia infinite.
+            inertia: [
+                0.4 * m_i * r_i * r_i,
+                if rng.uniform() < 0.2 {
+                    f64::INFINITY
+                } else {
+                    0.4 * m_j * r_j * r_j
+                },
+            ],
+        },
+        xi,
+        dt,
+        attractive: rng.uniform() < 0.3,
+    }
+}
+
+/// Cases at the corners of the law: no spring, a spring along n, no motion, no damping, no
+/// friction, fast separation with and without attraction, rolling along n, a rolling torque
+/// capped by one step's stop, counter-rotating equal spheres.
+fn edge_hm() -> Vec<HmCase> {
+    let base = HmCase {
+        c: constants(1e9, 0.4, -0.3, 0.5, 0.0),
+        inp: ContactInput {
+            n: DVec3::X,
+            overlap: 1e-6,
+            arm_i: 1e-3 - 0.5e-6,
+            arm_j: 1e-3 - 0.5e-6,
+            v_rel: DVec3::new(-0.1, 0.02, 0.0),
+            omega_rel: DVec3::new(0.0, 0.0, 3.0),
+            r_star: 0.5e-3,
+            m_star: 5e-6,
+            inertia: [4e-12, 4e-12],
+        },
+        xi: DVec3::ZERO,
+        dt: 1e-7,
+        attractive: false,
+    };
+    let mut out = vec![base];
+    let mut add = |f: &dyn Fn(&mut HmCase)| {
+        let mut c = base;
+        f(&mut c);
+        out.push(c);
+    };
+    add(&|c| c.xi = DVec3::X * 1e-9);
+    add(&|c| c.inp.v_rel = DVec3::ZERO);
+    add(&|c| c.c.beta = 0.0);
+    add(&|c| c.c.mu_s = 0.0);
+    add(&|c| c.inp.v_rel = DVec3::X * 50.0);
+    add(&|c| {
+        c.inp.v_rel = DVec3::X * 50.0;
+        c.attractive = true;
+    });
+    add(&|c| {
+        c.c.mu_r = 0.1;
+        c.inp.omega_rel = DVec3::X * 5.0;
+    });
+    add(&|c| {
+        c.c.mu_r = 0.1;
+        c.inp.omega_rel = DVec3::Z * 1e-9;
+    });
+    add(&|c| {
+        c.c.mu_r = 0.1;
+        c.inp.omega_rel = DVec3::Z * 1e3;
+        c.inp.inertia = [4e-12, f64::INFINITY];
+    });
+    add(&|c| {
+        c.inp.v_rel = DVec3::new(-0.2, 0.0, 0.0);
+        c.inp.omega_rel = DVec3::new(0.0, 0.0, 2.0);
+        c.xi = DVec3::new(0.0, 3e-8, 0.0);
+    });
+    out
+}
+
+#[test]
+fn hertz_mindlin_agrees() {
+    let Some(gpu) = device("hertz_mindlin_agrees") else {
+        return;
+    };
+    let mut rng = SplitMix64::new(0x4e52_7a11);
+    let mut cases: Vec<HmCase> = edge_hm();
+    cases.extend((0..RANDOM_CASES).map(|_| random_hm(&mut rng)));
+    let cases: Vec<HmCase> = cases.into_iter().map(HmCase::rounded).collect();
+    let input: Vec<HmIn> = cases.iter().map(HmCase::record).collect();
+    let out: Vec<HmOut> = probe::run(&gpu, HM_PROBE, &input).expect("probe runs");
+    let (mut worst, mut skipped) = (0.0f64, 0);
+    for (k, (case, got)) in cases.iter().zip(&out).enumerate() {
+        if case.near_threshold() {
+            skipped += 1;
+            continue;
+        }
+        let want = case.run();
+        let f_scale = want.force_on_j.length();
+        let arm = case.inp.arm_i.max(case.inp.arm_j);
+        let xi_scale = case.xi.length() + case.inp.v_rel.length() * case.dt;
+        let errs = [
+            rel(from_v3(got.force_on_j), want.force_on_j, 1e-3 * f_scale),
+            rel(from_v3(got.torque_on_i), want.torque_on_i, 1e-3 * arm * f_scale),
+            rel(from_v3(got.torque_on_j), want.torque_on_j, 1e-3 * arm * f_scale),
+            rel(from_v3(got.tangential), want.tangential, 1e-3 * xi_scale),
+        ];
+        let e = worst_of(&errs);
+        worst = worst.max(e);
+        assert!(e < GATE, "case {k}: errors {errs:?}\nRust {want:?}\nWGSL {got:?}");
+    }
+    println!(
+        "hertz_mindlin: {} cases, worst relative error {worst:.2e}, {skipped} near a threshold skipped",
+        cases.len()
+    );
+    assert!(
+        skipped * 50 < cases.len(),
+        "{skipped} of {} cases sit near a threshold",
+        cases.len()
+    );
+}
