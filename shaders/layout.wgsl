@@ -182,15 +182,15 @@ struct Wall {
     motion: u32,
     material: u32,
     scene: u32,
-    servo_target: f32,
-    servo_gain: f32,
-    servo_max_speed: f32,
+    // parameters of the motion: servo (target force, gain, max speed, 0); spring (stiffness,
+    // plate mass, crosshead speed, lag at upload)
+    motion_params: vec4<f32>,
     // partial sums of this wall in the reduction
     partial_base: u32,
     partial_count: u32,
+    // spring: lag after the last step (read back by the host)
+    lag: f32,
     pad0: u32,
-    pad1: u32,
-    pad2: u32,
 }
 
 // One first-level block of the wall sums: the touching slots of `wall` among particles

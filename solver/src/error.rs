@@ -51,6 +51,15 @@ pub fn positive(key: &str, value: f64) -> Result<f64, SolverError> {
     }
 }
 
+/// Checks that a parameter is finite.
+pub fn finite(key: &str, value: f64) -> Result<f64, SolverError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(SolverError::invalid(key, value, "must be finite"))
+    }
+}
+
 /// Checks that a parameter is finite and not negative.
 pub fn non_negative(key: &str, value: f64) -> Result<f64, SolverError> {
     if value.is_finite() && value >= 0.0 {

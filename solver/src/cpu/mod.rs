@@ -2,7 +2,7 @@
 //!
 //! Stage order of one step (the GPU backend follows the same order, physics.md §4):
 //! neighbours → pair contacts → wall contacts → bonds → gather + gravity + kick + drift →
-//! wall sums → servo → move walls → health check.
+//! wall sums → servo and spring plates (Wall::update_motion) → move walls → health check.
 
 mod bond_pass;
 mod contact_pass;

@@ -98,7 +98,7 @@ pub fn sum_and_move(scene: &mut Scene, dt: f64) {
         }
     }
     for w in scene.walls.iter_mut() {
-        w.update_servo();
+        w.update_motion(dt);
         w.translate(w.velocity * dt);
     }
 }

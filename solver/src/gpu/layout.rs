@@ -107,14 +107,11 @@ pub struct Wall {
     pub motion: u32,
     pub material: u32,
     pub scene: u32,
-    pub servo_target: f32,
-    pub servo_gain: f32,
-    pub servo_max_speed: f32,
+    pub motion_params: [f32; 4],
     pub partial_base: u32,
     pub partial_count: u32,
+    pub lag: f32,
     pub pad0: u32,
-    pub pad1: u32,
-    pub pad2: u32,
 }
 
 #[repr(C)]
@@ -338,14 +335,11 @@ mod tests {
                 motion,
                 material,
                 scene,
-                servo_target,
-                servo_gain,
-                servo_max_speed,
+                motion_params,
                 partial_base,
                 partial_count,
-                pad0,
-                pad1,
-                pad2
+                lag,
+                pad0
             }),
             fields!(ReduceBlock {
                 wall,

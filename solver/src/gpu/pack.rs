@@ -15,8 +15,8 @@ use super::layout::{
 };
 use super::shader::{
     BOND_EVALUATED, BOND_INTACT, BOND_MODEL, BOND_SIDE_B, FAILURE_MODES, FIXED_BIT, MAX_MATERIALS,
-    MAX_SCENES, MOTION_PRESCRIBED, MOTION_SERVO, REDUCE_CHUNK, SCENE_SHIFT, SLOT_INDEX, SLOT_TOUCH,
-    SLOT_WALL, WALL_CYLINDER, WALL_PLATE, WALL_SLOTS,
+    MAX_SCENES, MOTION_PRESCRIBED, MOTION_SERVO, MOTION_SPRING, REDUCE_CHUNK, SCENE_SHIFT, SLOT_INDEX,
+    SLOT_TOUCH, SLOT_WALL, WALL_CYLINDER, WALL_PLATE, WALL_SLOTS,
 };
 use crate::error::SolverError;
 use crate::health;
@@ -485,13 +485,19 @@ fn device_wall(wall: &crate::scene::Wall, span: &Span) -> Wall {
         } => (base, axis, radius, height, WALL_CYLINDER),
     };
     let (point_grid, point_off) = to_grid(point - span.origin, span.quantum);
-    let (motion, target, gain, max_speed) = match wall.motion {
-        WallMotion::Prescribed => (MOTION_PRESCRIBED, 0.0, 0.0, 0.0),
+    let (motion, params, lag) = match wall.motion {
+        WallMotion::Prescribed => (MOTION_PRESCRIBED, [0.0; 4], 0.0),
         WallMotion::Servo {
             target,
             gain,
             max_speed,
-        } => (MOTION_SERVO, target, gain, max_speed),
+        } => (MOTION_SERVO, [target, gain, max_speed, 0.0], 0.0),
+        WallMotion::Spring {
+            stiffness,
+            mass,
+            crosshead_speed,
+            lag,
+        } => (MOTION_SPRING, [stiffness, mass, crosshead_speed, lag], lag),
     };
     Wall {
         point_grid,
@@ -503,9 +509,8 @@ fn device_wall(wall: &crate::scene::Wall, span: &Span) -> Wall {
         kind,
         motion,
         material: wall.material.0,
-        servo_target: target as f32,
-        servo_gain: gain as f32,
-        servo_max_speed: max_speed as f32,
+        motion_params: params.map(|p| p as f32),
+        lag: lag as f32,
         ..Wall::default()
     }
 }
@@ -731,6 +736,9 @@ pub fn unpack_walls(scene: &mut Scene, span: &Span, walls: &[Wall]) {
         wall.velocity = DVec3::new(d.velocity[0] as f64, d.velocity[1] as f64, d.velocity[2] as f64);
         wall.force = DVec3::new(d.force[0] as f64, d.force[1] as f64, d.force[2] as f64);
         wall.moment = DVec3::new(d.moment[0] as f64, d.moment[1] as f64, d.moment[2] as f64);
+        if let WallMotion::Spring { lag, .. } = &mut wall.motion {
+            *lag = d.lag as f64;
+        }
     }
     scene.contacts.walls_built_at = built;
 }

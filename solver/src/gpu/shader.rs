@@ -52,6 +52,7 @@ pub const WALL_PLATE: u32 = 0;
 pub const WALL_CYLINDER: u32 = 1;
 pub const MOTION_PRESCRIBED: u32 = 0;
 pub const MOTION_SERVO: u32 = 1;
+pub const MOTION_SPRING: u32 = 2;
 
 /// Failure modes by their code on the device (the index here).
 pub const FAILURE_MODES: [FailureMode; 5] = [
@@ -145,6 +146,7 @@ pub fn prelude() -> String {
     s += &u("WALL_CYLINDER", WALL_CYLINDER);
     s += &u("MOTION_PRESCRIBED", MOTION_PRESCRIBED);
     s += &u("MOTION_SERVO", MOTION_SERVO);
+    s += &u("MOTION_SPRING", MOTION_SPRING);
     s += &f("DAMPING_PREFACTOR", DAMPING_PREFACTOR as f32);
     s += &f("F32_MAX", f32::MAX);
     s += &f("PI", std::f32::consts::PI);

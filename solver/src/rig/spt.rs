@@ -2,6 +2,10 @@
 //! the upper plate moves down at constant speed. Samples: displacement from first contact, plate
 //! force, intact bonds, micro-cracks. Results: breakage force (the peak before the main drop) and
 //! displacement, first-break displacement, energy to breakage, inertia number.
+//!
+//! With the compliance effect the upper plate hangs on the machine's spring k_m from a crosshead
+//! that moves at the test speed; the displacement recorded is then crosshead travel, the force the
+//! force on the plate. The plate's mass m_p ([`plate_mass`]) is a numerical choice.
 
 use super::place::{add_agglomerate, AgglomerateMaterials};
 use crate::agglomerate::Agglomerate;
@@ -14,6 +18,32 @@ use serde::Serialize;
 
 /// Above this inertia number the test is no longer quasi-static (rigs.md).
 pub const QUASI_STATIC_LIMIT: f64 = 1.0e-3;
+
+/// The compliance effect asks the plate's inertia force to stay below this fraction of the force.
+pub const PLATE_INERTIA_LIMIT: f64 = 0.01;
+
+/// The least number of steps in a period of the plate on its spring and the contacts it touches.
+pub const PLATE_PERIOD_STEPS: f64 = 20.0;
+
+/// The mass m_p of a plate on a spring `stiffness` (k_m) pressing an agglomerate of diameter `d`
+/// whose stiffest primaries have Young's modulus `youngs`, at crosshead speed `speed`, time step `dt`
+/// and sample spacing `spacing`: the largest of two bounds, so that the plate moves as slowly as
+/// the inertia limit allows (the snap after a drop is then the least violent).
+///
+/// - Inertia: on a quasi-static loading the plate trails the crosshead by F/k_m, so its inertia
+///   force is m_p v² F''/k_m. At first contact F grows as a Hertz contact, F ∝ x^{3/2}, where
+///   F''/F = 3/(4x²) is largest; m_p = 0.01 · k_m s² / (0.75 v²) puts that ratio at 1 % one sample
+///   spacing s after contact, and below it (∝ 1/x²) from there on. The run measures it.
+/// - Period: 2π √(m_p / (k_m + k_c)) ≥ 20 Δt, with k_c = E·D as the stiffness of the contacts
+///   (an upper bound: a solid sphere of that modulus pressed to a depth below D is softer, and a
+///   bonded agglomerate softer still).
+pub fn plate_mass(stiffness: f64, youngs: f64, d: f64, speed: f64, dt: f64, spacing: f64) -> f64 {
+    let hertz_curvature = 1.5 * 0.5;
+    let inertia = PLATE_INERTIA_LIMIT * stiffness * spacing * spacing / (hertz_curvature * speed * speed);
+    let period = PLATE_PERIOD_STEPS * dt / (2.0 * std::f64::consts::PI);
+    let stable = (stiffness + youngs * d) * period * period;
+    inertia.max(stable)
+}
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct SptConfig {
@@ -118,6 +148,8 @@ pub struct SptResult {
     pub steps: u64,
     pub dt: f64,
     pub stopped_by: StopReason,
+    /// m_p of the plate on the machine's spring (compliance effect); `None` without it.
+    pub plate_mass: Option<f64>,
     pub warnings: Vec<String>,
 }
 
@@ -141,6 +173,9 @@ pub struct SptRun {
     contact_travel: Option<f64>,
     first_break: Option<f64>,
     stopped: Option<StopReason>,
+    /// m_p with the compliance effect, and the plate's speed at each sample.
+    plate_mass: Option<f64>,
+    plate_speeds: Vec<f64>,
 }
 
 impl SptRun {
@@ -206,6 +241,25 @@ impl SptRun {
         let advice = timestep::advise(&base);
         let dt = config.dt_safety * advice.critical;
         base.options.dt = Some(dt);
+        let plate_mass = match base.effects.compliance {
+            Some(c) => {
+                let youngs = range
+                    .clone()
+                    .map(|i| base.materials[base.particles.material[i].index()].youngs)
+                    .fold(0.0, f64::max);
+                let m = plate_mass(
+                    c.stiffness,
+                    youngs,
+                    agg.diameter,
+                    config.speed,
+                    dt,
+                    config.sample_spacing,
+                );
+                base.walls[top.index()].hang_on_spring(c.stiffness, m, config.speed)?;
+                Some(m)
+            }
+            None => None,
+        };
         let sample_steps = ((config.sample_spacing / (config.speed * dt)).round() as u64).max(1);
         let n = range.len().max(1) as f64;
         let primary_diameter = range.clone().map(|i| 2.0 * base.particles.radius[i]).sum::<f64>() / n;
@@ -225,6 +279,8 @@ impl SptRun {
             contact_travel: None,
             first_break: None,
             stopped: None,
+            plate_mass,
+            plate_speeds: Vec::new(),
         })
     }
 
@@ -232,8 +288,9 @@ impl SptRun {
         self.stopped.is_some()
     }
 
+    /// Crosshead travel: the plate's own travel unless it hangs on the machine's spring.
     fn travel(&self) -> f64 {
-        -self.scene.walls[self.top.index()].displacement.z
+        self.scene.walls[self.top.index()].crosshead_travel()
     }
 
     /// Records a sample after the scene advanced by `sample_steps`, and decides whether to stop.
@@ -251,7 +308,8 @@ impl SptRun {
             // First contact happened during the last interval: take its start as the origin.
             let interval = self.sample_steps as f64 * self.config.speed * self.scene.dt().unwrap_or(0.0);
             self.contact_travel = Some((travel - interval).max(0.0));
-            self.samples.push(self.make_sample(0.0, 0.0));
+            let origin = self.make_sample(0.0, 0.0);
+            self.samples.push(origin);
         }
         let displacement = travel - self.contact_travel.unwrap_or(0.0);
         let sample = self.make_sample(displacement, force);
@@ -269,7 +327,11 @@ impl SptRun {
         }
     }
 
-    fn make_sample(&self, displacement: f64, force: f64) -> SptSample {
+    fn make_sample(&mut self, displacement: f64, force: f64) -> SptSample {
+        if self.plate_mass.is_some() {
+            let top = &self.scene.walls[self.top.index()];
+            self.plate_speeds.push(-top.velocity.z);
+        }
         SptSample {
             time: self.scene.time,
             displacement,
@@ -304,6 +366,16 @@ impl SptRun {
         if self.first_break.is_none() {
             warnings.push("no bond broke: the breakage force is the largest force reached".into());
         }
+        if let Some(m) = self.plate_mass {
+            let worst = plate_inertia(s, &self.plate_speeds, m, k_peak);
+            if worst > PLATE_INERTIA_LIMIT {
+                warnings.push(format!(
+                    "the plate's inertia force (m_p = {m:.3e} kg) reached {:.1} % of the force before the breakage peak (limit {:.0} %): lower the plate speed or raise the machine stiffness",
+                    100.0 * worst,
+                    100.0 * PLATE_INERTIA_LIMIT
+                ));
+            }
+        }
         SptResult {
             samples: s.clone(),
             breakage_force: peak,
@@ -317,6 +389,7 @@ impl SptRun {
             steps: self.scene.steps,
             dt: self.scene.options.dt.unwrap_or(f64::NAN),
             stopped_by: self.stopped.unwrap_or(StopReason::MaxDisplacement),
+            plate_mass: self.plate_mass,
             warnings,
         }
     }
@@ -338,6 +411,20 @@ pub fn breakage_peak(s: &[SptSample], drop: f64) -> (usize, f64) {
         }
     }
     best
+}
+
+/// The largest ratio of the plate's mean inertia force between two samples, m_p |Δv|/Δt, to the
+/// force at the later one, over the loading up to sample `k_peak`. Contact began somewhere in the
+/// interval before sample 1 (sample 0 only marks its start), so sample 1 lies up to one spacing
+/// past contact, where the force starts from zero and any deceleration of the plate exceeds 1 %
+/// of it ([`plate_mass`] puts the limit one spacing after contact): the check starts with the
+/// interval from sample 2 to 3. After the peak the plate snaps forward at drops: that is the
+/// effect's signature, a dynamic event by nature.
+fn plate_inertia(s: &[SptSample], speeds: &[f64], mass: f64, k_peak: usize) -> f64 {
+    (3..=k_peak.min(s.len().saturating_sub(1)))
+        .filter(|&k| s[k].force > 0.0)
+        .map(|k| mass * (speeds[k] - speeds[k - 1]).abs() / (s[k].time - s[k - 1].time) / s[k].force)
+        .fold(0.0, f64::max)
 }
 
 /// Advances a set of runs sample by sample until all have stopped. `advance` moves a batch of

@@ -235,6 +235,7 @@ impl Scene {
         }
         for w in &self.walls {
             check_finite_vec("wall velocity", w.velocity)?;
+            w.validate_motion()?;
         }
         let n = self.materials.len();
         let mut used = vec![false; n];
