@@ -106,6 +106,11 @@ struct SceneParams {
     seed_hi: u32,
     // nonzero: the scene has external forces (otherwise `external_force` holds nothing for it)
     external_forces: u32,
+    // F_ad of pairs whose bond broke [N] (0: off; model/hertz_mindlin.wgsl)
+    adhesion: f32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 // Per-scene progress, written only by the step_end pass.

@@ -21,6 +21,8 @@ use dembpm_tests::rng::SplitMix64;
 
 const GATE: f64 = 2e-5;
 const RANDOM_CASES: usize = 4000;
+/// Random Hertz–Mindlin cases with adhesion, after the others.
+const ADHESION_CASES: usize = 1500;
 
 fn device(test: &str) -> Option<GpuDevice> {
     gpu_support::gpu_device(test)
@@ -80,14 +82,16 @@ struct HmCase {
     xi: DVec3,
     dt: f64,
     attractive: bool,
+    /// F_ad of an adhering pair (0: none).
+    adhesion: f64,
 }
 
-const HM_IN: usize = 27;
+const HM_IN: usize = 28;
 const HM_OUT: usize = 12;
 
 const HM_PROBE: &str = r#"
 fn probe(k: u32) {
-    let b = k * 27u;
+    let b = k * 28u;
     let c = PairConstants(fin(b), fin(b + 1u), fin(b + 2u), fin(b + 3u), fin(b + 4u), fin(b + 5u));
     var inp: ContactInput;
     inp.n = vin(b + 6u);
@@ -99,7 +103,7 @@ fn probe(k: u32) {
     inp.r_star = fin(b + 18u);
     inp.m_star = fin(b + 19u);
     inp.inertia = vec2<f32>(fin(b + 20u), fin(b + 21u));
-    let out = hertz_mindlin(c, inp, vin(b + 22u), fin(b + 25u), input[b + 26u]);
+    let out = hertz_mindlin(c, inp, vin(b + 22u), fin(b + 25u), input[b + 26u], fin(b + 27u));
     let o = k * 12u;
     vout(o, out.force_on_j);
     vout(o + 3u, out.torque_on_i);
@@ -138,6 +142,7 @@ impl HmCase {
         i.inertia = i.inertia.map(r32);
         self.xi = v32(self.xi);
         self.dt = r32(self.dt);
+        self.adhesion = r32(self.adhesion);
         self
     }
 
@@ -164,10 +169,18 @@ impl HmCase {
         w.v(self.xi);
         w.f(self.dt);
         w.u(self.attractive as u32);
+        w.f(self.adhesion);
     }
 
     fn run(&self) -> ContactOutput {
-        hertz_mindlin(&self.c, &self.inp, self.xi, self.dt, self.attractive)
+        hertz_mindlin(
+            &self.c,
+            &self.inp,
+            self.xi,
+            self.dt,
+            self.attractive,
+            self.adhesion,
+        )
     }
 
     /// True if nudging the friction or the normal velocity by 1e-4 switches a branch.
@@ -254,12 +267,28 @@ fn random_hm(rng: &mut SplitMix64) -> HmCase {
         xi,
         dt,
         attractive: rng.uniform() < 0.3,
+        adhesion: 0.0,
     }
 }
 
-/// Cases at the corners of the law: no spring, a spring along n, no motion, no damping, no
-/// friction, fast separation with and without attraction, rolling along n, a rolling torque
-/// capped by one step's stop, counter-rotating equal spheres.
+/// `case` with an adhesion F_ad from a tenth to ten times its Hertz force F_el, drawn again where
+/// F_n − F_ad or F_n + F_ad (F_n: the case's normal force) would nearly cancel: a small difference
+/// of two large forces carries the f32 errors of the large ones, which no gate on the result can
+/// bound.
+fn adhering(mut case: HmCase, rng: &mut SplitMix64) -> HmCase {
+    let f_n = case.run().force_on_j.dot(case.inp.n);
+    let i = &case.inp;
+    let f_el = 4.0 / 3.0 * case.c.e_star * i.r_star.sqrt() * i.overlap.powf(1.5);
+    let cancels = |f_ad: f64| (f_n.abs() - f_ad).abs() < 0.3 * f_n.abs().max(f_ad);
+    case.adhesion = loop {
+        let f_ad = f_el * log_uniform(rng, 0.1, 10.0);
+        if !cancels(f_ad) {
+            break f_ad;
+        }
+    };
+    case
+}
+
 fn edge_hm() -> Vec<HmCase> {
     let base = HmCase {
         c: constants(1e9, 0.4, -0.3, 0.5, 0.0),
@@ -277,6 +306,7 @@ fn edge_hm() -> Vec<HmCase> {
         xi: DVec3::ZERO,
         dt: 1e-7,
         attractive: false,
+        adhesion: 0.0,
     };
     let mut out = vec![base];
     let mut add = |f: &dyn Fn(&mut HmCase)| {
@@ -311,6 +341,25 @@ fn edge_hm() -> Vec<HmCase> {
         c.inp.omega_rel = DVec3::new(0.0, 0.0, 2.0);
         c.xi = DVec3::new(0.0, 3e-8, 0.0);
     });
+    // The Hertz force of the base case is 0.030 N.
+    add(&|c| c.adhesion = 0.008);
+    add(&|c| {
+        c.adhesion = 0.05;
+        c.xi = DVec3::new(0.0, 1e-7, 0.0);
+    });
+    add(&|c| {
+        c.adhesion = 0.01;
+        c.c.mu_r = 0.1;
+    });
+    add(&|c| {
+        c.adhesion = 0.01;
+        c.inp.v_rel = DVec3::X * 50.0;
+    });
+    add(&|c| {
+        c.adhesion = 0.01;
+        c.inp.v_rel = DVec3::X * 50.0;
+        c.attractive = true;
+    });
     out
 }
 
@@ -322,13 +371,17 @@ fn hertz_mindlin_agrees() {
     let mut rng = SplitMix64::new(0x4e52_7a11);
     let mut cases: Vec<HmCase> = edge_hm();
     cases.extend((0..RANDOM_CASES).map(|_| random_hm(&mut rng)));
+    for _ in 0..ADHESION_CASES {
+        let case = random_hm(&mut rng);
+        cases.push(adhering(case, &mut rng));
+    }
     let cases: Vec<HmCase> = cases.into_iter().map(HmCase::rounded).collect();
     let mut input = Words::default();
     cases.iter().for_each(|c| c.encode(&mut input));
     assert_eq!(input.0.len(), cases.len() * HM_IN);
     let out =
         probe::run(&gpu, HM_PROBE, cases.len() as u32, &input.0, cases.len() * HM_OUT).expect("probe runs");
-    let (mut worst, mut skipped) = (0.0f64, 0);
+    let (mut worst, mut worst_adhering, mut skipped) = (0.0f64, 0.0f64, 0);
     for (k, case) in cases.iter().enumerate() {
         if case.near_threshold() {
             skipped += 1;
@@ -347,6 +400,9 @@ fn hertz_mindlin_agrees() {
         ];
         let e = errs.iter().cloned().fold(0.0, f64::max);
         worst = worst.max(e);
+        if case.adhesion > 0.0 {
+            worst_adhering = worst_adhering.max(e);
+        }
         assert!(
             e < GATE,
             "case {k}: errors {errs:?}\nRust {want:?}\nWGSL {:?}",
@@ -354,7 +410,7 @@ fn hertz_mindlin_agrees() {
         );
     }
     println!(
-        "hertz_mindlin: {} cases, worst relative error {worst:.2e}, {skipped} near a threshold skipped",
+        "hertz_mindlin: {} cases, worst relative error {worst:.2e} ({worst_adhering:.2e} with adhesion), {skipped} near a threshold skipped",
         cases.len()
     );
     assert!(

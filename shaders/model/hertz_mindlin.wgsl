@@ -1,5 +1,6 @@
 // Twin of solver/src/model/hertz_mindlin.rs (physics.md §2), in f32. Same structs, fields and
-// steps; `attractive` is a u32 (0 = the total normal force may not pull).
+// steps; `attractive` is a u32 (0 = the total normal force may not pull), `adhesion` the pair's F_ad
+// (0: none).
 
 struct PairConstants {
     e_star: f32,
@@ -34,7 +35,7 @@ fn contact_velocity(v_i: vec3<f32>, w_i: vec3<f32>, arm_i: f32, v_j: vec3<f32>, 
     return (v_j + cross(w_j, -arm_j * n)) - (v_i + cross(w_i, arm_i * n));
 }
 
-fn hertz_mindlin(c: PairConstants, inp: ContactInput, xi: vec3<f32>, dt: f32, attractive: u32) -> ContactOutput {
+fn hertz_mindlin(c: PairConstants, inp: ContactInput, xi: vec3<f32>, dt: f32, attractive: u32, adhesion: f32) -> ContactOutput {
     let n = inp.n;
     let delta = inp.overlap;
     let a = sqrt(inp.r_star * delta);
@@ -50,7 +51,8 @@ fn hertz_mindlin(c: PairConstants, inp: ContactInput, xi: vec3<f32>, dt: f32, at
     if attractive == 0u {
         f_n = max(f_n, 0.0);
     }
-    let f_n_plus = max(f_n, 0.0);
+    // The load of the friction limits: the contact force plus the adhesion pressing it on.
+    let load = max(f_n + adhesion, 0.0);
 
     // Rotate the spring into the current tangent plane keeping its length, then add this step.
     let v_t = inp.v_rel - v_n * n;
@@ -62,8 +64,8 @@ fn hertz_mindlin(c: PairConstants, inp: ContactInput, xi: vec3<f32>, dt: f32, at
     }
     xi_t += v_t * dt;
     var f_t = -s_t * xi_t - gamma_t * v_t;
-    // Coulomb limit on the total trial force against the compressive normal force.
-    let limit = c.mu_s * f_n_plus;
+    // Coulomb limit on the total trial force against the compressive load.
+    let limit = c.mu_s * load;
     let f_t_len2 = dot(f_t, f_t);
     if f_t_len2 > limit * limit {
         if f_t_len2 > 0.0 {
@@ -79,7 +81,7 @@ fn hertz_mindlin(c: PairConstants, inp: ContactInput, xi: vec3<f32>, dt: f32, at
     }
 
     var out: ContactOutput;
-    out.force_on_j = f_n * n + f_t;
+    out.force_on_j = (f_n - adhesion) * n + f_t;
     out.torque_on_i = cross(inp.arm_i * n, -f_t);
     out.torque_on_j = cross(-inp.arm_j * n, f_t);
 
@@ -88,7 +90,7 @@ fn hertz_mindlin(c: PairConstants, inp: ContactInput, xi: vec3<f32>, dt: f32, at
         let w = inp.omega_rel - dot(inp.omega_rel, n) * n;
         let w_len = length(w);
         if w_len > 0.0 {
-            var m = c.mu_r * inp.r_star * f_el;
+            var m = c.mu_r * inp.r_star * (f_el + adhesion);
             let inv_inertia = 1.0 / inp.inertia.x + 1.0 / inp.inertia.y;
             if inv_inertia > 0.0 {
                 m = min(m, w_len / (dt * inv_inertia));

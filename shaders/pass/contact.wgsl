@@ -40,6 +40,22 @@ fn bonded(local: u32, q: u32) -> bool {
     return false;
 }
 
+// True if particle `local` of the chunk and q were bonded and every bond between them broke (the
+// CPU's Bonds::broken_bond): the pairs that adhere.
+fn broken_bond(local: u32, q: u32) -> bool {
+    var between = false;
+    for (var r = bond_offsets[chunk.csr + local]; r < bond_offsets[chunk.csr + local + 1u]; r++) {
+        let e = bonds[bond_list[r] & ~BOND_SIDE_B];
+        if e.a == q || e.b == q {
+            if (e.status & BOND_INTACT) != 0u {
+                return false;
+            }
+            between = true;
+        }
+    }
+    return between;
+}
+
 struct Sums {
     f: vec3<f32>,
     t: vec3<f32>,
@@ -89,7 +105,12 @@ fn pair(k: u32, me: Own, sc: SceneParams, sums: ptr<function, Sums>) {
     inp.r_star = pi.radius * pj.radius / reach;
     inp.m_star = pi.mass * pj.mass / (pi.mass + pj.mass);
     inp.inertia = vec2<f32>(pi.inertia, pj.inertia);
-    let out = hertz_mindlin(c, inp, bitcast<vec3<f32>>(s.yzw), sc.gravity.w, sc.attractive);
+    // Both sides of the pair scan their own list and find the same bonds, so they agree on F_ad.
+    var f_ad = 0.0;
+    if sc.adhesion > 0.0 && sc.bond_count > 0u && broken_bond(me.local, j) {
+        f_ad = sc.adhesion;
+    }
+    let out = hertz_mindlin(c, inp, bitcast<vec3<f32>>(s.yzw), sc.gravity.w, sc.attractive, f_ad);
     slots[k] = vec4<u32>(j | SLOT_TOUCH, bitcast<vec3<u32>>(out.tangential));
     (*sums).f -= out.force_on_j;
     (*sums).t += out.torque_on_i;
@@ -127,7 +148,8 @@ fn wall(k: u32, me: Own, sc: SceneParams, sums: ptr<function, Sums>) {
     inp.r_star = p.radius;
     inp.m_star = p.mass;
     inp.inertia = vec2<f32>(p.inertia, F32_MAX);
-    let out = hertz_mindlin(c, inp, bitcast<vec3<f32>>(s.yzw), sc.gravity.w, sc.attractive);
+    // Walls never adhere.
+    let out = hertz_mindlin(c, inp, bitcast<vec3<f32>>(s.yzw), sc.gravity.w, sc.attractive, 0.0);
     let ratio = t.overlap / p.radius;
     slots[k] = vec4<u32>(code | SLOT_TOUCH, bitcast<vec3<u32>>(out.tangential));
     slots[k + 1u] = bitcast<vec4<u32>>(vec4<f32>(out.force_on_j, ratio));

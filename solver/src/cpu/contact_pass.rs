@@ -10,6 +10,9 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
     let bonds = &scene.bonds;
     let skip_bonded = !scene.options.bonded_contact && !bonds.is_empty();
     let attractive = scene.options.attractive_normal;
+    // Adhesion needs a bond that broke; the lookup runs only for touching pairs, and only then.
+    let adhesion = scene.options.adhesion_force;
+    let adhesive = adhesion > 0.0 && !bonds.is_empty();
     let list = &mut scene.contacts.pairs;
     let (ii, jj) = (&list.i, &list.j);
     // Fixed-size chunks of slots, each a plain loop: cheap to iterate, and a chunk's work does
@@ -71,7 +74,12 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
                     m_star: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
                     inertia: [p.inertia[i], p.inertia[j]],
                 };
-                let out = hertz_mindlin(c, &inp, xi[s], dt, attractive);
+                let f_ad = if adhesive && bonds.broken_bond(i as u32, j as u32) {
+                    adhesion
+                } else {
+                    0.0
+                };
+                let out = hertz_mindlin(c, &inp, xi[s], dt, attractive, f_ad);
                 f_j[s] = out.force_on_j;
                 t_i[s] = out.torque_on_i;
                 t_j[s] = out.torque_on_j;

@@ -71,7 +71,8 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
                 m_star: p.mass[i],
                 inertia: [p.inertia[i], f64::INFINITY],
             };
-            let out = hertz_mindlin(&c, &inp, *xi, dt, attractive);
+            // Walls never adhere.
+            let out = hertz_mindlin(&c, &inp, *xi, dt, attractive, 0.0);
             *f_w = out.force_on_j;
             *m_w = (p.position[i] + arm * t.n - wall.reference_point()).cross(out.force_on_j);
             *t_p = out.torque_on_i;

@@ -5,7 +5,7 @@
 //! An effect is a switch on existing machinery wherever it can be: `rolling` and `wall_friction`
 //! set interaction coefficients, `viscosity` and `plasticity` set bond-law parameters, `coating`
 //! stiffens the bond models of the outer shell of an agglomerate, `size_spread` is a generator
-//! option. Only `adhesion` (the contact law, model/adhesion.rs) and `compliance` (a wall motion,
+//! option. Only `adhesion` (the contact law, model/hertz_mindlin.rs) and `compliance` (a wall motion,
 //! scene/walls.rs) add physics of their own, each with its WGSL twin.
 //!
 //! # Adding an effect
@@ -65,7 +65,7 @@ crate::parameters! {
 }
 
 crate::parameters! {
-    /// Attraction of touching primaries whose bond broke (model/adhesion.rs).
+    /// Attraction of touching primaries whose bond broke (model/hertz_mindlin.rs).
     pub struct Adhesion / AdhesionGpu {
         /// F_ad: constant attractive normal force while the pair overlaps
         force: f64 = Required, "N", Positive;

@@ -43,6 +43,10 @@ pub struct SceneParams {
     pub seed_lo: u32,
     pub seed_hi: u32,
     pub external_forces: u32,
+    pub adhesion: f32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
 }
 
 #[repr(C)]
@@ -288,7 +292,11 @@ mod tests {
                 quantum,
                 seed_lo,
                 seed_hi,
-                external_forces
+                external_forces,
+                adhesion,
+                pad0,
+                pad1,
+                pad2
             }),
             fields!(SceneStatus {
                 started,

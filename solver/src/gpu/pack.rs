@@ -461,6 +461,8 @@ fn scene_params(scene: &Scene, span: &Span, pair_base: usize) -> SceneParams {
         seed_lo: scene.options.seed as u32,
         seed_hi: (scene.options.seed >> 32) as u32,
         external_forces: has_external(scene) as u32,
+        adhesion: scene.options.adhesion_force as f32,
+        ..Default::default()
     }
 }
 

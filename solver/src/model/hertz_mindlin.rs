@@ -1,5 +1,17 @@
 //! Hertz–Mindlin contact with Coulomb sliding and rolling resistance (physics.md §2). One function
 //! serves particle–particle and particle–wall contacts: the caller supplies the geometry.
+//!
+//! # Adhesion (the `adhesion` effect, discrepancy.md)
+//! A touching pair of primaries whose bond broke attracts with a constant force F_ad: the normal
+//! force on j becomes F_n − F_ad, with F_n the Hertz–Mindlin normal force (elastic plus damping,
+//! clamped at 0 unless `attractive`), and the adhesion presses the surfaces together, so the
+//! friction limits take F_n + F_ad as the load the contact carries (as adhesive contact models
+//! do): Coulomb μ_s·max(F_n + F_ad, 0), rolling μ_r R* (F_n,el + F_ad). With `attractive` the
+//! damping may pull on top of F_ad, and the Coulomb load is cut at 0 only after adding F_ad. The
+//! force acts only while δ > 0: a pair pulled apart lets go at contact, with no neck or hysteresis.
+//! Which pairs adhere is the caller's choice (cpu/contact_pass.rs, `Bonds::broken_bond`); walls
+//! never do. With F_ad = 0 every operation gives the plain law's value bit for bit (x − 0 = x, and
+//! F_n,el + 0 = F_n,el; F_n + 0 differs from F_n only for F_n = −0, which max(·, 0) maps to 0 anyway).
 
 use super::DAMPING_PREFACTOR;
 use crate::scene::PairConstants;
@@ -49,7 +61,8 @@ pub fn contact_velocity(
     (v_j + w_j.cross(-arm_j * n)) - (v_i + w_i.cross(arm_i * n))
 }
 
-/// Forces of one step of a touching contact; `xi` is the tangential spring of the last step.
+/// Forces of one step of a touching contact; `xi` is the tangential spring of the last step and
+/// `adhesion` the attraction F_ad ≥ 0 of the pair (0: none).
 // Inlined into the contact loops: the input and output structs then stay in registers.
 #[inline(always)]
 pub fn hertz_mindlin(
@@ -58,6 +71,7 @@ pub fn hertz_mindlin(
     xi: DVec3,
     dt: f64,
     attractive: bool,
+    adhesion: f64,
 ) -> ContactOutput {
     let n = inp.n;
     let delta = inp.overlap;
@@ -74,7 +88,8 @@ pub fn hertz_mindlin(
     let gamma_t = gamma_n * c.tangential_ratio;
     let f_n = f_el - gamma_n * v_n;
     let f_n = if attractive { f_n } else { f_n.max(0.0) };
-    let f_n_plus = f_n.max(0.0);
+    // The load of the friction limits: the contact force plus the adhesion pressing it on.
+    let load = (f_n + adhesion).max(0.0);
 
     // Tangential: rotate the spring into the current tangent plane keeping its length, then add
     // this step's tangential displacement.
@@ -87,8 +102,8 @@ pub fn hertz_mindlin(
     }
     xi_t += v_t * dt;
     let mut f_t = -s_t * xi_t - gamma_t * v_t;
-    // Coulomb limit on the total trial force against the compressive normal force.
-    let limit = c.mu_s * f_n_plus;
+    // Coulomb limit on the total trial force against the compressive load.
+    let limit = c.mu_s * load;
     let f_t_len2 = f_t.length_squared();
     if f_t_len2 > limit * limit {
         f_t = if f_t_len2 > 0.0 {
@@ -99,7 +114,7 @@ pub fn hertz_mindlin(
         xi_t = if s_t > 0.0 { -f_t / s_t } else { DVec3::ZERO };
     }
 
-    let force_on_j = f_n * n + f_t;
+    let force_on_j = (f_n - adhesion) * n + f_t;
     // Lever arms: i touches at +arm_i n and feels −F; j touches at −arm_j n and feels +F.
     let mut torque_on_i = (inp.arm_i * n).cross(-f_t);
     let mut torque_on_j = (-inp.arm_j * n).cross(f_t);
@@ -110,7 +125,7 @@ pub fn hertz_mindlin(
         let w = inp.omega_rel - inp.omega_rel.dot(n) * n;
         let w_len = w.length();
         if w_len > 0.0 {
-            let mut m = c.mu_r * inp.r_star * f_el;
+            let mut m = c.mu_r * inp.r_star * (f_el + adhesion);
             let inv_inertia = 1.0 / inp.inertia[0] + 1.0 / inp.inertia[1];
             if inv_inertia > 0.0 {
                 m = m.min(w_len / (dt * inv_inertia));
@@ -162,7 +177,7 @@ mod tests {
     fn static_normal_force_is_hertz() {
         let c = constants();
         let d = 1e-6;
-        let out = hertz_mindlin(&c, &input(d, DVec3::ZERO), DVec3::ZERO, 1e-7, false);
+        let out = hertz_mindlin(&c, &input(d, DVec3::ZERO), DVec3::ZERO, 1e-7, false, 0.0);
         let expect = 4.0 / 3.0 * c.e_star * (0.5e-3f64).sqrt() * d.powf(1.5);
         assert!((out.force_on_j.x - expect).abs() < 1e-12 * expect);
         assert_eq!(out.torque_on_i, DVec3::ZERO);
@@ -177,6 +192,7 @@ mod tests {
             DVec3::ZERO,
             1e-7,
             false,
+            0.0,
         );
         assert_eq!(out.force_on_j, DVec3::ZERO);
         let out = hertz_mindlin(
@@ -185,6 +201,7 @@ mod tests {
             DVec3::ZERO,
             1e-7,
             true,
+            0.0,
         );
         assert!(out.force_on_j.x < 0.0);
     }
@@ -199,6 +216,7 @@ mod tests {
             DVec3::new(0.0, 1e-3, 0.0),
             1e-7,
             false,
+            0.0,
         );
         let f_n = out.force_on_j.x;
         let f_t = out.force_on_j.y;
@@ -206,5 +224,56 @@ mod tests {
         // The spring is reset to the sliding force.
         let s_t = 8.0 * c.g_star * (0.5e-3 * d).sqrt();
         assert!((out.tangential.y + f_t / s_t).abs() < 1e-15);
+    }
+
+    /// Hertz F = (4/3)E*√R* δ^{3/2} of `constants()` and `input`.
+    fn hertz(d: f64) -> f64 {
+        4.0 / 3.0 * constants().e_star * (0.5e-3f64).sqrt() * d.powf(1.5)
+    }
+
+    #[test]
+    fn adhesion_pulls_with_f_ad_and_raises_the_coulomb_limit() {
+        let mut c = constants();
+        c.mu_r = 0.1;
+        let d = 1e-6;
+        let f_ad = 0.3 * hertz(d);
+        // Sliding: the spring far beyond the limit, no normal damping (v_n = 0).
+        let slide = |f_ad: f64, attractive: bool| {
+            let inp = input(d, DVec3::new(0.0, 5.0, 0.0));
+            hertz_mindlin(&c, &inp, DVec3::new(0.0, 1e-3, 0.0), 1e-7, attractive, f_ad)
+        };
+        for attractive in [false, true] {
+            let out = slide(f_ad, attractive);
+            let f_n = hertz(d);
+            assert!((out.force_on_j.x - (f_n - f_ad)).abs() < 1e-12 * f_n);
+            assert!((out.force_on_j.y.abs() - c.mu_s * (f_n + f_ad)).abs() < 1e-9 * f_n);
+            // Rolling with no sliding: M = −μ_r R* (F_el + F_ad) about the rolling axis z.
+            let mut inp = input(d, DVec3::ZERO);
+            inp.omega_rel = DVec3::new(0.0, 0.0, 2.0);
+            let out = hertz_mindlin(&c, &inp, DVec3::ZERO, 1e-7, attractive, f_ad);
+            let m_r = c.mu_r * 0.5e-3 * (f_n + f_ad);
+            assert!((out.torque_on_i.z + m_r).abs() < 1e-12 * m_r);
+        }
+        // Below F_ad the pair pulls: the net force on j points back to i.
+        let out = slide(3.0 * hertz(d), false);
+        assert!((out.force_on_j.x + 2.0 * hertz(d)).abs() < 1e-12 * hertz(d));
+    }
+
+    #[test]
+    fn adhesion_with_attraction_cuts_the_coulomb_load_at_zero() {
+        let c = constants();
+        // Fast separation: F_n = F_el − γ_n v_n is far below zero; with `attractive` it is kept,
+        // and F_n + F_ad stays negative, so no friction is left.
+        let inp = input(1e-9, DVec3::new(10.0, 0.0, 0.0));
+        let plain = hertz_mindlin(&c, &inp, DVec3::new(0.0, 1e-9, 0.0), 1e-7, true, 0.0);
+        let f_ad = 1e-3 * plain.force_on_j.x.abs();
+        let out = hertz_mindlin(&c, &inp, DVec3::new(0.0, 1e-9, 0.0), 1e-7, true, f_ad);
+        assert_eq!(out.force_on_j.x, plain.force_on_j.x - f_ad);
+        assert_eq!(out.force_on_j.y, 0.0);
+        // Without `attractive` the damping cannot pull: F_n = 0 and the load is F_ad alone.
+        let out = hertz_mindlin(&c, &inp, DVec3::new(0.0, 1e-9, 0.0), 1e-7, false, f_ad);
+        assert_eq!(out.force_on_j.x, -f_ad);
+        assert!(out.force_on_j.y.abs() <= c.mu_s * f_ad * (1.0 + 1e-12));
+        assert!(out.force_on_j.y.abs() > 0.0);
     }
 }

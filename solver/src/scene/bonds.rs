@@ -166,15 +166,28 @@ impl Bonds {
         self.per_particle = list;
     }
 
-    /// True if particles p and q share an intact bond.
-    pub fn bonded(&self, p: u32, q: u32) -> bool {
+    /// The bonds of particle p (from the per-particle index).
+    fn of_particle(&self, p: u32) -> impl Iterator<Item = usize> + '_ {
         let (lo, hi) = (
             self.per_particle_offsets[p as usize] as usize,
             self.per_particle_offsets[p as usize + 1] as usize,
         );
-        self.per_particle[lo..hi].iter().any(|&k| {
-            let k = k as usize;
-            self.intact[k] && (self.a[k] == q || self.b[k] == q)
-        })
+        self.per_particle[lo..hi].iter().map(|&k| k as usize)
+    }
+
+    fn joins(&self, k: usize, q: u32) -> bool {
+        self.a[k] == q || self.b[k] == q
+    }
+
+    /// True if particles p and q share an intact bond.
+    pub fn bonded(&self, p: u32, q: u32) -> bool {
+        self.of_particle(p).any(|k| self.intact[k] && self.joins(k, q))
+    }
+
+    /// True if particles p and q were bonded and every bond between them broke: the pairs that
+    /// adhere (the `adhesion` effect, model/hertz_mindlin.rs).
+    pub fn broken_bond(&self, p: u32, q: u32) -> bool {
+        let mut between = self.of_particle(p).filter(|&k| self.joins(k, q)).peekable();
+        between.peek().is_some() && between.all(|k| !self.intact[k])
     }
 }

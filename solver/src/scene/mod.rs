@@ -230,6 +230,7 @@ impl Scene {
         // silently wrong (a NaN skin, for one, never triggers a list rebuild).
         check_finite_vec("gravity", self.options.gravity)?;
         crate::error::non_negative("local_damping", self.options.local_damping)?;
+        crate::error::non_negative("adhesion_force", self.options.adhesion_force)?;
         if let Some(s) = self.options.skin {
             crate::error::non_negative("skin", s)?;
         }

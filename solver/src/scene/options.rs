@@ -17,7 +17,7 @@ pub struct Options {
     /// while it separates). Off by default: a contact can only push (physics.md §2).
     pub attractive_normal: bool,
     /// Constant attraction F_ad [N] of touching primaries whose bond broke (the `adhesion`
-    /// effect, model/adhesion.rs); 0 = off.
+    /// effect, model/hertz_mindlin.rs); 0 = off.
     pub adhesion_force: f64,
     /// Seed of the scene's counter-based random numbers.
     pub seed: u64,
