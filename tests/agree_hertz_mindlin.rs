@@ -14,6 +14,9 @@ use dembpm_solver::scene::PairConstants;
 use dembpm_solver::DVec3;
 use dembpm_tests::rng::SplitMix64;
 
+/// Random cases with adhesion, after the others.
+const ADHESION_CASES: usize = 1500;
+
 #[derive(Clone, Copy)]
 struct HmCase {
     c: PairConstants,
@@ -21,6 +24,8 @@ struct HmCase {
     xi: DVec3,
     dt: f64,
     attractive: bool,
+    /// F_ad of an adhering pair (0: none).
+    adhesion: f64,
 }
 
 probe_record! {
@@ -38,6 +43,7 @@ probe_record! {
         xi: [f32; 3],
         dt: f32,
         attractive: u32,
+        adhesion: f32,
     }
 }
 
@@ -53,7 +59,7 @@ probe_record! {
 const HM_PROBE: &str = r#"
 fn probe(i: ProbeIn) -> ProbeOut {
     let inp = ContactInput(v3(i.n), i.overlap, i.arm_i, i.arm_j, v3(i.v_rel), v3(i.omega_rel), i.r_star, i.m_star, vec2<f32>(i.inertia[0], i.inertia[1]));
-    let out = hertz_mindlin(i.c, inp, v3(i.xi), i.dt, i.attractive);
+    let out = hertz_mindlin(i.c, inp, v3(i.xi), i.dt, i.attractive, i.adhesion);
     return ProbeOut(a3(out.force_on_j), a3(out.torque_on_i), a3(out.torque_on_j), a3(out.tangential));
 }
 "#;
@@ -88,6 +94,7 @@ impl HmCase {
         i.inertia = i.inertia.map(r32);
         self.xi = v32(self.xi);
         self.dt = r32(self.dt);
+        self.adhesion = r32(self.adhesion);
         self
     }
 
@@ -108,11 +115,19 @@ impl HmCase {
             xi: v3(self.xi),
             dt: self.dt as f32,
             attractive: self.attractive as u32,
+            adhesion: self.adhesion as f32,
         }
     }
 
     fn run(&self) -> ContactOutput {
-        hertz_mindlin(&self.c, &self.inp, self.xi, self.dt, self.attractive)
+        hertz_mindlin(
+            &self.c,
+            &self.inp,
+            self.xi,
+            self.dt,
+            self.attractive,
+            self.adhesion,
+        )
     }
 
     /// True if nudging the friction or the normal velocity by 1e-4 switches a branch.
@@ -199,12 +214,32 @@ fn random_hm(rng: &mut SplitMix64) -> HmCase {
         xi,
         dt,
         attractive: rng.uniform() < 0.3,
+        adhesion: 0.0,
     }
+}
+
+/// `case` with an adhesion F_ad from a tenth to ten times its Hertz force F_el, drawn again where
+/// F_n − F_ad or F_n + F_ad (F_n: the case's normal force) would nearly cancel: a small difference
+/// of two large forces carries the f32 errors of the large ones, which no gate on the result can
+/// bound.
+fn adhering(mut case: HmCase, rng: &mut SplitMix64) -> HmCase {
+    let f_n = case.run().force_on_j.dot(case.inp.n);
+    let i = &case.inp;
+    let f_el = 4.0 / 3.0 * case.c.e_star * i.r_star.sqrt() * i.overlap.powf(1.5);
+    let cancels = |f_ad: f64| (f_n.abs() - f_ad).abs() < 0.3 * f_n.abs().max(f_ad);
+    case.adhesion = loop {
+        let f_ad = f_el * log_uniform(rng, 0.1, 10.0);
+        if !cancels(f_ad) {
+            break f_ad;
+        }
+    };
+    case
 }
 
 /// Cases at the corners of the law: no spring, a spring along n, no motion, no damping, no
 /// friction, fast separation with and without attraction, rolling along n, a rolling torque
-/// capped by one step's stop, counter-rotating equal spheres.
+/// capped by one step's stop, counter-rotating equal spheres; adhesion below and above the Hertz
+/// force, with a spring, rolling, fast separation and attraction.
 fn edge_hm() -> Vec<HmCase> {
     let base = HmCase {
         c: constants(1e9, 0.4, -0.3, 0.5, 0.0),
@@ -222,6 +257,7 @@ fn edge_hm() -> Vec<HmCase> {
         xi: DVec3::ZERO,
         dt: 1e-7,
         attractive: false,
+        adhesion: 0.0,
     };
     let mut out = vec![base];
     let mut add = |f: &dyn Fn(&mut HmCase)| {
@@ -256,6 +292,25 @@ fn edge_hm() -> Vec<HmCase> {
         c.inp.omega_rel = DVec3::new(0.0, 0.0, 2.0);
         c.xi = DVec3::new(0.0, 3e-8, 0.0);
     });
+    // The Hertz force of the base case is 0.030 N.
+    add(&|c| c.adhesion = 0.008);
+    add(&|c| {
+        c.adhesion = 0.05;
+        c.xi = DVec3::new(0.0, 1e-7, 0.0);
+    });
+    add(&|c| {
+        c.adhesion = 0.01;
+        c.c.mu_r = 0.1;
+    });
+    add(&|c| {
+        c.adhesion = 0.01;
+        c.inp.v_rel = DVec3::X * 50.0;
+    });
+    add(&|c| {
+        c.adhesion = 0.01;
+        c.inp.v_rel = DVec3::X * 50.0;
+        c.attractive = true;
+    });
     out
 }
 
@@ -267,6 +322,10 @@ fn hertz_mindlin_agrees() {
     let mut rng = SplitMix64::new(0x4e52_7a11);
     let mut cases: Vec<HmCase> = edge_hm();
     cases.extend((0..RANDOM_CASES).map(|_| random_hm(&mut rng)));
+    for _ in 0..ADHESION_CASES {
+        let case = random_hm(&mut rng);
+        cases.push(adhering(case, &mut rng));
+    }
     let cases: Vec<HmCase> = cases.into_iter().map(HmCase::rounded).collect();
     let input: Vec<HmIn> = cases.iter().map(HmCase::record).collect();
     let out: Vec<HmOut> = probe::run(&gpu, HM_PROBE, &input).expect("probe runs");
