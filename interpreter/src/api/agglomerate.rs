@@ -113,15 +113,16 @@ fn gap_window(o: &OptionMap, key: &str, default: GapWindow) -> ScriptResult<GapW
     ))
 }
 
-const LF_KEYS: [&str; 6] = [
+const LF_KEYS: [&str; 7] = [
     "diameter",
     "primary_diameter",
     "fill_protrusion",
     "bond_gap_window",
     "overlap_tolerance",
+    "size_cv",
     "seed",
 ];
-const HF_KEYS: [&str; 8] = [
+const HF_KEYS: [&str; 9] = [
     "diameter",
     "primary_diameter",
     "coating_primary_diameter",
@@ -129,6 +130,7 @@ const HF_KEYS: [&str; 8] = [
     "core_bond_gap_window",
     "coating_bond_gap_window",
     "overlap_tolerance",
+    "size_cv",
     "seed",
 ];
 
@@ -144,6 +146,7 @@ fn read_lf(o: &OptionMap) -> ScriptResult<LfParams> {
         fill_protrusion: o.number_or("fill_protrusion", d.fill_protrusion)?,
         bond_gap_window: gap_window(o, "bond_gap_window", d.bond_gap_window)?,
         overlap_tolerance: o.number_or("overlap_tolerance", d.overlap_tolerance)?,
+        size_cv: o.number_or("size_cv", d.size_cv)?,
         seed: o.count_or("seed", d.seed)?,
     })
 }
@@ -158,6 +161,7 @@ fn read_hf(o: &OptionMap) -> ScriptResult<HfParams> {
         core_bond_gap_window: gap_window(o, "core_bond_gap_window", d.core_bond_gap_window)?,
         coating_bond_gap_window: gap_window(o, "coating_bond_gap_window", d.coating_bond_gap_window)?,
         overlap_tolerance: o.number_or("overlap_tolerance", d.overlap_tolerance)?,
+        size_cv: o.number_or("size_cv", d.size_cv)?,
         seed: o.count_or("seed", d.seed)?,
     })
 }

@@ -1,21 +1,27 @@
-//! Dense random packing of equal spheres inside a spherical band, with optional fixed obstacles.
+//! Dense random packing of spheres inside a spherical band, with optional fixed obstacles. The
+//! spheres are equal, or their radii follow a log-normal law (the `size_spread` effect).
 //!
 //! The number of primaries in an agglomerate is not an input: it is whatever a dense random
 //! packing holds. To find it without knowing it in advance the packer **over-fills, relaxes and
 //! prunes**:
 //!
 //! 1. place more centres than can possibly fit (uniformly at random in the allowed band, never
-//!    inside a fixed obstacle), so the initial state is strongly overlapped;
+//!    inside a fixed obstacle), so the initial state is strongly overlapped; with a size spread
+//!    each sphere draws its radius first, and the over-fill counts the mean sphere volume;
 //! 2. relax overlaps by Gauss–Seidel push-apart sweeps: every overlapping pair is separated along
 //!    its centre line by its overlap times a mild over-relaxation factor (shared equally between
 //!    two mobile spheres, taken entirely by the mobile one against a fixed obstacle), and each
 //!    centre is then projected back into its band. This is gradient descent on the harmonic
 //!    overlap energy, so an over-filled packing converges to a uniformly compressed, jammed state;
-//! 3. once the energy stops falling, remove the most compressed spheres (largest sum of overlaps)
-//!    — a number proportional to the remaining mean overlap, i.e. to the estimated excess
-//!    density — and relax again;
-//! 4. stop when the largest overlap, as a fraction of the smaller radius of the pair, is at most
-//!    the tolerance, then polish with a few more sweeps.
+//! 3. once the energy stops falling, remove the most compressed spheres (largest sum of overlaps,
+//!    per unit radius when sizes are spread) — a number proportional to the remaining mean
+//!    overlap, i.e. to the estimated excess density — and relax again;
+//! 4. stop when the largest overlap, as a fraction of the smaller radius of the pair (capped at
+//!    the median radius, see [`PackSpec::tolerance`]), is at most the tolerance, then polish with a
+//!    few more sweeps.
+//!
+//! Spheres removed in step 3 take their drawn radii with them: for equal and spread sizes alike,
+//! the count is whatever the over-filled, pruned packing holds.
 //!
 //! Because pruning only starts after relaxation stalls, the final packing sits just below the
 //! jamming density of the chosen boundary, which is what "dense random packing" means here.
@@ -108,22 +114,63 @@ impl CellGrid {
     }
 }
 
-/// What to pack: equal mobile spheres in a radial band, around fixed obstacles.
+/// Where the centre of a mobile sphere of radius r may lie:
+/// `max(inner − inset·r, 0) ≤ |x| ≤ outer − inset·r`, with `inset` in [0, 1].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Band {
+    pub inner: f64,
+    pub outer: f64,
+    pub inset: f64,
+}
+
+impl Band {
+    /// `[inner, outer]` distance of the centre of a sphere of radius `r` from the origin.
+    fn at(&self, r: f64) -> (f64, f64) {
+        (
+            (self.inner - self.inset * r).max(0.0),
+            self.outer - self.inset * r,
+        )
+    }
+}
+
+/// Log-normal radii are drawn from a standard normal truncated to |z| ≤ this: the largest sphere
+/// is then known in advance (cell grids, parameter checks), and the ±3 σ tails left out (0.27 %
+/// of the draws) would only add primaries so small that they set the time step.
+pub(crate) const Z_MAX: f64 = 3.0;
+
+/// What to pack: mobile spheres in a radial band, around fixed obstacles.
 pub(crate) struct PackSpec<'a> {
-    /// Radius of the mobile spheres.
+    /// Radius of the mobile spheres; with a size spread, their median radius.
     pub radius: f64,
-    /// Allowed distance of a mobile centre from the origin, `[inner, outer]`.
-    pub band: (f64, f64),
+    /// σ of ln(radius): 0 packs equal spheres, otherwise each sphere gets radius·exp(σ z), z
+    /// standard normal truncated to |z| ≤ [`Z_MAX`], drawn from the packing generator.
+    pub sigma: f64,
+    pub band: Band,
     /// Fixed obstacle centres and radii (e.g. the finished core when packing the coating).
     pub fixed: &'a [DVec3],
     pub fixed_radii: &'a [f64],
-    /// Largest accepted overlap divided by the smaller radius of the pair.
+    /// Largest accepted overlap divided by the smaller radius of the pair, capped at `radius`:
+    /// the overlap of two spheres larger than the median is bounded by the same absolute
+    /// `tolerance × radius` as that of two median ones, which the bond windows' lower ends admit.
     pub tolerance: f64,
 }
 
-/// Result of a packing run.
+impl PackSpec<'_> {
+    /// Upper bound of the mobile radii.
+    fn largest_radius(&self) -> f64 {
+        self.radius * (Z_MAX * self.sigma).exp()
+    }
+
+    /// Length an overlap of mobile spheres of radii `a` and `b` is measured against.
+    fn scale(&self, a: f64, b: f64) -> f64 {
+        a.min(b).min(self.radius)
+    }
+}
+
+/// Result of a packing run: centres and radii of the mobile spheres.
 pub(crate) struct PackOutcome {
     pub positions: Vec<DVec3>,
+    pub radii: Vec<f64>,
 }
 
 /// Solid fraction (of the free volume reachable by the spheres) used for the initial over-fill.
@@ -153,11 +200,12 @@ struct SweepStats {
     pairs: usize,
 }
 
-/// Push-apart relaxation state: the spec, cell grids and Verlet lists.
+/// Push-apart relaxation state: the spec, cell grids and Verlet lists. Cells are sized for the
+/// largest mobile radius.
 ///
 /// The lists hold, for each mobile sphere `i`, the mobile partners `j > i` closer than
-/// `2r + skin` and the fixed partners closer than `r + r_k + skin`, measured when the lists were
-/// built. As long as no sphere has moved more than `skin / 2` since then, every overlapping pair is
+/// `r_i + r_j + skin` and the fixed partners closer than `r_i + r_k + skin`, measured when the
+/// lists were built. As long as no sphere has moved more than `skin / 2` since then, every overlapping pair is
 /// in the lists, so a sweep touches only about a dozen candidates per sphere instead of everything
 /// in the surrounding 27 cells. Near jamming the spheres barely move and the lists live for many
 /// sweeps.
@@ -175,15 +223,16 @@ struct Relaxer<'a> {
     lists_valid: bool,
 }
 
-/// Verlet skin as a fraction of the mobile radius.
+/// Verlet skin as a fraction of the (median) mobile radius.
 const SKIN_FRACTION: f64 = 0.3;
 
 impl<'a> Relaxer<'a> {
     fn new(spec: &'a PackSpec<'a>) -> Self {
-        let r = spec.radius;
+        let r = spec.largest_radius();
         let rf_max = spec.fixed_radii.iter().copied().fold(0.0, f64::max);
-        let skin = SKIN_FRACTION * r;
-        let half = spec.band.1 + r;
+        let skin = SKIN_FRACTION * spec.radius;
+        // The outer end of the band plus the radius grows with the radius (inset ≤ 1).
+        let half = spec.band.at(r).1 + r;
         let fixed_half = half.max(spec.fixed.iter().map(|p| p.length()).fold(0.0, f64::max) + rf_max);
         let mut fixed_grid = CellGrid::new(fixed_half, r + rf_max.max(r) + skin);
         fixed_grid.rebuild(spec.fixed);
@@ -207,7 +256,7 @@ impl<'a> Relaxer<'a> {
         self.lists_valid = false;
     }
 
-    fn ensure_lists(&mut self, pos: &[DVec3]) {
+    fn ensure_lists(&mut self, pos: &[DVec3], radii: &[f64]) {
         if self.lists_valid && self.anchor.len() == pos.len() {
             let limit = 0.25 * self.skin * self.skin; // (skin / 2)²
             let moved = pos
@@ -218,8 +267,6 @@ impl<'a> Relaxer<'a> {
                 return;
             }
         }
-        let r = self.spec.radius;
-        let reach = 2.0 * r + self.skin;
         self.grid.rebuild(pos);
         self.pair_start.clear();
         self.pair_j.clear();
@@ -231,6 +278,7 @@ impl<'a> Relaxer<'a> {
             self.grid.neighbours(pos[i], &mut buf);
             buf.sort_unstable();
             for &j in &buf {
+                let reach = radii[i] + radii[j as usize] + self.skin;
                 if j as usize > i && pos[i].distance_squared(pos[j as usize]) < reach * reach {
                     self.pair_j.push(j);
                 }
@@ -240,7 +288,7 @@ impl<'a> Relaxer<'a> {
                 self.fixed_grid.neighbours(pos[i], &mut buf);
                 buf.sort_unstable();
                 for &k in &buf {
-                    let c = r + self.spec.fixed_radii[k as usize] + self.skin;
+                    let c = radii[i] + self.spec.fixed_radii[k as usize] + self.skin;
                     if pos[i].distance_squared(self.spec.fixed[k as usize]) < c * c {
                         self.fix_k.push(k);
                     }
@@ -255,8 +303,8 @@ impl<'a> Relaxer<'a> {
         self.lists_valid = true;
     }
 
-    fn clamp_to_band(&self, p: DVec3) -> DVec3 {
-        let (inner, outer) = self.spec.band;
+    fn clamp_to_band(&self, p: DVec3, r: f64) -> DVec3 {
+        let (inner, outer) = self.spec.band.at(r);
         let l = p.length();
         if l > outer {
             p * (outer / l)
@@ -273,10 +321,8 @@ impl<'a> Relaxer<'a> {
 
     /// One Gauss–Seidel sweep. Statistics are taken from the overlaps met before correcting them.
     /// When `score` is given, each sphere accumulates the overlap ratios of its contacts.
-    fn sweep(&mut self, pos: &mut [DVec3], mut score: Option<&mut [f64]>) -> SweepStats {
-        self.ensure_lists(pos);
-        let r = self.spec.radius;
-        let contact = 2.0 * r;
+    fn sweep(&mut self, pos: &mut [DVec3], radii: &[f64], mut score: Option<&mut [f64]>) -> SweepStats {
+        self.ensure_lists(pos, radii);
         let mut st = SweepStats::default();
         if let Some(s) = score.as_deref_mut() {
             s.iter_mut().for_each(|v| *v = 0.0);
@@ -288,9 +334,11 @@ impl<'a> Relaxer<'a> {
             st.pairs += 1;
         };
         for i in 0..pos.len() {
+            let r = radii[i];
             let (a, b) = (self.pair_start[i] as usize, self.pair_start[i + 1] as usize);
             for &j in &self.pair_j[a..b] {
                 let j = j as usize;
+                let contact = r + radii[j];
                 let d = pos[i] - pos[j];
                 let d2 = d.length_squared();
                 if d2 >= contact * contact {
@@ -308,7 +356,7 @@ impl<'a> Relaxer<'a> {
                 let corr = n * (0.5 * OMEGA * overlap);
                 pos[i] += corr;
                 pos[j] -= corr;
-                let ratio = overlap / r;
+                let ratio = overlap / self.spec.scale(r, radii[j]);
                 record(&mut st, ratio);
                 if let Some(s) = score.as_deref_mut() {
                     s[i] += ratio;
@@ -329,32 +377,34 @@ impl<'a> Relaxer<'a> {
                 let overlap = c - dist;
                 let n = if dist > 1e-12 * c { d / dist } else { DVec3::X };
                 pos[i] += n * (OMEGA * overlap);
-                let ratio = overlap / r.min(rk);
+                let ratio = overlap / self.spec.scale(r, rk);
                 record(&mut st, ratio);
                 if let Some(s) = score.as_deref_mut() {
                     s[i] += ratio;
                 }
             }
-            pos[i] = self.clamp_to_band(pos[i]);
+            pos[i] = self.clamp_to_band(pos[i], r);
         }
         st
     }
 
     /// Exact largest overlap ratio of the current state (mobile–mobile and mobile–fixed), without
     /// moving anything. Valid lists contain every overlapping pair, so they suffice.
-    fn measure(&mut self, pos: &[DVec3]) -> f64 {
-        self.ensure_lists(pos);
-        let r = self.spec.radius;
+    fn measure(&mut self, pos: &[DVec3], radii: &[f64]) -> f64 {
+        self.ensure_lists(pos, radii);
         let mut worst: f64 = 0.0;
         for i in 0..pos.len() {
+            let r = radii[i];
             let (a, b) = (self.pair_start[i] as usize, self.pair_start[i + 1] as usize);
             for &j in &self.pair_j[a..b] {
-                worst = worst.max((2.0 * r - pos[i].distance(pos[j as usize])) / r);
+                let rj = radii[j as usize];
+                worst = worst.max((r + rj - pos[i].distance(pos[j as usize])) / self.spec.scale(r, rj));
             }
             let (a, b) = (self.fix_start[i] as usize, self.fix_start[i + 1] as usize);
             for &k in &self.fix_k[a..b] {
                 let rk = self.spec.fixed_radii[k as usize];
-                worst = worst.max((r + rk - pos[i].distance(self.spec.fixed[k as usize])) / r.min(rk));
+                worst = worst
+                    .max((r + rk - pos[i].distance(self.spec.fixed[k as usize])) / self.spec.scale(r, rk));
             }
         }
         worst
@@ -382,10 +432,16 @@ pub(crate) struct PackingStalled {
     pub sweeps: usize,
 }
 
-/// Packs equal spheres as described in the module documentation.
+/// Keeps the entries of `v` whose `keep` flag is set.
+fn retain_kept<T>(v: &mut Vec<T>, keep: &[bool]) {
+    let mut flags = keep.iter();
+    v.retain(|_| *flags.next().expect("one flag per entry"));
+}
+
+/// Packs spheres as described in the module documentation.
 pub(crate) fn pack(spec: &PackSpec<'_>, rng: &mut Rng) -> Result<PackOutcome, PackingStalled> {
     let r = spec.radius;
-    let (inner, outer) = spec.band;
+    let (inner, outer) = spec.band.at(r);
     let mut relax = Relaxer::new(spec);
 
     // Volume the mobile spheres can occupy: the band widened by one radius on each side, less the
@@ -401,19 +457,39 @@ pub(crate) fn pack(spec: &PackSpec<'_>, rng: &mut Rng) -> Result<PackOutcome, Pa
             .count();
         free as f64 / FREE_VOLUME_PROBES as f64
     };
-    let sphere = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    // Mean sphere volume: E[exp(3σz)] = exp(4.5 σ²) for a log-normal radius. The truncation,
+    // which lowers it by 0.8 % at cv = 0.2 and 5.7 % at cv = 0.5, is left out: it only makes the
+    // over-fill that much smaller, and the over-fill has a wider margin.
+    let sphere = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * (4.5 * spec.sigma * spec.sigma).exp();
     let n0 = ((OVERFILL_FRACTION * free_fraction * region / sphere).ceil() as usize).max(1);
 
-    let mut pos = Vec::with_capacity(n0);
-    while pos.len() < n0 {
-        let p = rng.in_shell(inner, outer);
-        if !relax.inside_fixed(p) {
-            pos.push(p);
-        }
+    // Equal spheres draw no radius, so their random stream is that of positions alone.
+    let mut spheres = Vec::with_capacity(n0);
+    while spheres.len() < n0 {
+        let ri = if spec.sigma > 0.0 {
+            let z = loop {
+                let z = rng.normal();
+                if z.abs() <= Z_MAX {
+                    break z;
+                }
+            };
+            r * (spec.sigma * z).exp()
+        } else {
+            r
+        };
+        let (a, b) = spec.band.at(ri);
+        let p = loop {
+            let p = rng.in_shell(a, b);
+            if !relax.inside_fixed(p) {
+                break p;
+            }
+        };
+        spheres.push((p, ri));
     }
 
     // Visit the spheres in cell order: neighbours in space are then neighbours in memory.
-    pos.sort_by_cached_key(|&p| relax.grid.cell_index(p));
+    spheres.sort_by_cached_key(|s| relax.grid.cell_index(s.0));
+    let (mut pos, mut radii): (Vec<DVec3>, Vec<f64>) = spheres.into_iter().unzip();
 
     let mut score = vec![0.0; pos.len()];
     let mut sweeps = 0usize;
@@ -424,15 +500,16 @@ pub(crate) fn pack(spec: &PackSpec<'_>, rng: &mut Rng) -> Result<PackOutcome, Pa
         loop {
             for s in 0..BLOCK {
                 let want_score = s + 1 == BLOCK;
-                last = relax.sweep(&mut pos, if want_score { Some(&mut score[..]) } else { None });
+                let score = if want_score { Some(&mut score[..]) } else { None };
+                last = relax.sweep(&mut pos, &radii, score);
                 sweeps += 1;
-                if last.max_ratio <= spec.tolerance && relax.measure(&pos) <= spec.tolerance {
+                if last.max_ratio <= spec.tolerance && relax.measure(&pos, &radii) <= spec.tolerance {
                     break 'outer;
                 }
             }
             if sweeps > MAX_SWEEPS {
                 return Err(PackingStalled {
-                    max_overlap_ratio: relax.measure(&pos),
+                    max_overlap_ratio: relax.measure(&pos, &radii),
                     sweeps,
                 });
             }
@@ -452,17 +529,21 @@ pub(crate) fn pack(spec: &PackSpec<'_>, rng: &mut Rng) -> Result<PackOutcome, Pa
         };
         let k = ((0.75 * mean_ratio * n as f64).ceil() as usize).clamp(1, (n / 10).max(1));
         let mut order: Vec<usize> = (0..n).collect();
+        // A sphere's summed overlaps grow with its size (more and deeper contacts), so spread
+        // sizes are ranked per unit radius: ranked by the plain sum, the pruning removed mostly
+        // large spheres and the kept median fell about 4 % below d (LF, D = 4 d, cv = 0.2).
+        if spec.sigma > 0.0 {
+            for (s, ri) in score.iter_mut().zip(&radii) {
+                *s *= r / ri;
+            }
+        }
         order.sort_by(|&a, &b| score[b].total_cmp(&score[a]).then(a.cmp(&b)));
         let mut keep = vec![true; n];
         for &i in &order[..k.min(n)] {
             keep[i] = false;
         }
-        let mut idx = 0;
-        pos.retain(|_| {
-            let k = keep[idx];
-            idx += 1;
-            k
-        });
+        retain_kept(&mut pos, &keep);
+        retain_kept(&mut radii, &keep);
         score.truncate(pos.len());
         relax.invalidate();
     }
@@ -470,16 +551,19 @@ pub(crate) fn pack(spec: &PackSpec<'_>, rng: &mut Rng) -> Result<PackOutcome, Pa
     // Polish: more sweeps lower most residual overlaps well below the tolerance. Spheres wedged in
     // a locally jammed spot keep theirs, so the result is only kept if it did not get worse, which
     // keeps the tolerance guaranteed.
-    let before = relax.measure(&pos);
+    let before = relax.measure(&pos, &radii);
     let saved = pos.clone();
     for _ in 0..POLISH_SWEEPS {
-        let st = relax.sweep(&mut pos, None);
+        let st = relax.sweep(&mut pos, &radii, None);
         if st.max_ratio <= 0.1 * spec.tolerance {
             break;
         }
     }
-    if relax.measure(&pos) > before {
+    if relax.measure(&pos, &radii) > before {
         pos = saved;
     }
-    Ok(PackOutcome { positions: pos })
+    Ok(PackOutcome {
+        positions: pos,
+        radii,
+    })
 }

@@ -8,7 +8,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use super::bonding::{find_bonds, max_overlap_ratio, GapWindow};
-use super::packing::{pack, PackSpec};
+use super::packing::{pack, Band, PackSpec, Z_MAX};
 use super::rng::Rng;
 use super::{Agglomerate, AgglomerateError, AgglomerateModel, PrimaryKind};
 
@@ -41,6 +41,21 @@ pub struct LfParams {
     pub bond_gap_window: GapWindow,
     /// Largest accepted initial overlap / smaller radius.
     pub overlap_tolerance: f64,
+    /// Coefficient of variation cv of the primary diameters, in [0, 0.5) (the `size_spread`
+    /// effect); 0, the default, packs equal primaries.
+    ///
+    /// Each primary draws its diameter `d·exp(σ z)` with σ = √ln(1 + cv²): a log-normal law with
+    /// median d and coefficient of variation cv. z is standard normal from the generator's seeded
+    /// stream, truncated to |z| ≤ 3, so the largest primary is at most d·exp(3σ) (1.81 d at
+    /// cv = 0.2), which must stay below D. The count is left to the packer as for equal primaries:
+    /// it over-fills with drawn primaries, relaxes and prunes the most compressed ones until the
+    /// overlap tolerance holds. The bond gap window is an absolute gap `distance − r_i − r_j` and
+    /// stays as it is, so pairs of primaries smaller than d reach relatively further; the packer
+    /// bounds every overlap by the tolerance times the smaller radius of the pair capped at d/2,
+    /// which keeps the window's lower-end check valid. cv = 0 draws nothing and gives the
+    /// equal-primary agglomerate bit for bit.
+    #[serde(default)]
+    pub size_cv: f64,
     pub seed: u64,
 }
 
@@ -61,6 +76,7 @@ impl Default for LfParams {
             fill_protrusion: 0.35,
             bond_gap_window: LF_BOND_GAP_WINDOW,
             overlap_tolerance: DEFAULT_OVERLAP_TOLERANCE,
+            size_cv: 0.0,
             seed: 1,
         }
     }
@@ -91,6 +107,12 @@ pub struct HfParams {
     pub coating_bond_gap_window: GapWindow,
     /// Largest accepted initial overlap / smaller radius of the pair.
     pub overlap_tolerance: f64,
+    /// Coefficient of variation of the Poraver primary diameters, in [0, 0.5), drawn as for
+    /// [`LfParams::size_cv`]; the largest must stay below the core diameter D − 2t. The wax
+    /// primaries keep their one diameter: they stand for a coating layer whose thickness is a
+    /// parameter of its own.
+    #[serde(default)]
+    pub size_cv: f64,
     pub seed: u64,
 }
 
@@ -111,6 +133,7 @@ impl Default for HfParams {
             core_bond_gap_window: LF_BOND_GAP_WINDOW,
             coating_bond_gap_window: HF_COATING_BOND_GAP_WINDOW,
             overlap_tolerance: DEFAULT_OVERLAP_TOLERANCE,
+            size_cv: 0.0,
             seed: 1,
         }
     }
@@ -185,6 +208,28 @@ fn tolerance(value: f64) -> Result<(), AgglomerateError> {
     }
 }
 
+/// σ of ln(d) of a log-normal diameter with coefficient of variation `cv` (0 for 0).
+fn log_sigma(cv: f64) -> f64 {
+    (cv * cv).ln_1p().sqrt()
+}
+
+/// `size_cv` must lie in [0, 0.5) and its largest primary, d·exp(3σ), below `room` (the diameter
+/// the primaries are packed in).
+fn size_spread(cv: f64, d: f64, room: f64, room_name: &str) -> Result<(), AgglomerateError> {
+    if !(cv.is_finite() && (0.0..0.5).contains(&cv)) {
+        return Err(invalid("size_cv", cv, "must lie in [0, 0.5)"));
+    }
+    let largest = d * (Z_MAX * log_sigma(cv)).exp();
+    if largest >= room {
+        return Err(invalid(
+            "size_cv",
+            cv,
+            format!("gives primaries up to {largest:e} m (d·exp(3σ)), not smaller than the {room_name} {room:e} m"),
+        ));
+    }
+    Ok(())
+}
+
 /// Largest number of primaries a generator accepts (a guard against unit mistakes such as a
 /// primary diameter given in millimetres, which would otherwise try to pack billions of spheres).
 pub const MAX_PRIMARIES: usize = 2_000_000;
@@ -233,6 +278,12 @@ impl LfParams {
                 "must lie in [0, 1]",
             ));
         }
+        size_spread(
+            self.size_cv,
+            self.primary_diameter,
+            self.diameter,
+            "agglomerate diameter",
+        )?;
         tolerance(self.overlap_tolerance)?;
         let r = self.primary_diameter / 2.0;
         window(
@@ -282,6 +333,7 @@ impl HfParams {
             estimated_count(self.diameter, self.coating_primary_diameter)
                 - estimated_count(core, self.coating_primary_diameter),
         )?;
+        size_spread(self.size_cv, self.primary_diameter, core, "core diameter D − 2t")?;
         tolerance(self.overlap_tolerance)?;
         let (rp, rw) = (self.primary_diameter / 2.0, self.coating_primary_diameter / 2.0);
         let tol = self.overlap_tolerance;
@@ -316,20 +368,21 @@ fn stalled(e: super::packing::PackingStalled, tol: f64) -> AgglomerateError {
 /// sphere of diameter D, bonded within `bond_gap_window`.
 pub fn generate_lf(p: &LfParams) -> Result<Agglomerate, AgglomerateError> {
     p.validate()?;
-    let r = p.primary_diameter / 2.0;
-    let outer = p.diameter / 2.0 - (1.0 - p.fill_protrusion) * r;
     let mut rng = Rng::new(p.seed);
     let spec = PackSpec {
-        radius: r,
-        band: (0.0, outer),
+        radius: p.primary_diameter / 2.0,
+        sigma: log_sigma(p.size_cv),
+        band: Band {
+            inner: 0.0,
+            outer: p.diameter / 2.0,
+            inset: 1.0 - p.fill_protrusion,
+        },
         fixed: &[],
         fixed_radii: &[],
         tolerance: p.overlap_tolerance,
     };
-    let positions = pack(&spec, &mut rng)
-        .map_err(|e| stalled(e, p.overlap_tolerance))?
-        .positions;
-    let radii = vec![r; positions.len()];
+    let packed = pack(&spec, &mut rng).map_err(|e| stalled(e, p.overlap_tolerance))?;
+    let (positions, radii) = (packed.positions, packed.radii);
     let kinds = vec![PrimaryKind::Core; positions.len()];
     let bonds = find_bonds(&positions, &radii, &kinds, |_| p.bond_gap_window);
     let max_overlap_ratio = max_overlap_ratio(&positions, &radii);
@@ -358,19 +411,27 @@ pub fn generate_hf(p: &HfParams) -> Result<Agglomerate, AgglomerateError> {
 
     let core_spec = PackSpec {
         radius: rp,
-        band: (0.0, core_r - rp),
+        sigma: log_sigma(p.size_cv),
+        band: Band {
+            inner: 0.0,
+            outer: core_r,
+            inset: 1.0,
+        },
         fixed: &[],
         fixed_radii: &[],
         tolerance: p.overlap_tolerance,
     };
-    let core = pack(&core_spec, &mut rng)
-        .map_err(|e| stalled(e, p.overlap_tolerance))?
-        .positions;
-    let core_radii = vec![rp; core.len()];
+    let packed = pack(&core_spec, &mut rng).map_err(|e| stalled(e, p.overlap_tolerance))?;
+    let (core, core_radii) = (packed.positions, packed.radii);
 
     let wax_spec = PackSpec {
         radius: rw,
-        band: ((core_r - rw).max(0.0), big_r - rw),
+        sigma: 0.0,
+        band: Band {
+            inner: core_r,
+            outer: big_r,
+            inset: 1.0,
+        },
         fixed: &core,
         fixed_radii: &core_radii,
         tolerance: p.overlap_tolerance,

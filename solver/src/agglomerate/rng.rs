@@ -70,6 +70,19 @@ impl Rng {
         }
     }
 
+    /// Standard normal deviate (Marsaglia's polar method: one value per accepted pair, the second
+    /// is dropped so that the generator holds no state besides its stream).
+    pub(crate) fn normal(&mut self) -> f64 {
+        loop {
+            let u = 2.0 * self.next_f64() - 1.0;
+            let v = 2.0 * self.next_f64() - 1.0;
+            let s = u * u + v * v;
+            if s > 0.0 && s < 1.0 {
+                return u * (-2.0 * s.ln() / s).sqrt();
+            }
+        }
+    }
+
     /// Point uniformly distributed by volume in the spherical shell `inner ≤ |x| ≤ outer`
     /// (`inner = 0` gives the full ball). The radius is drawn by inverting the r³ law, so thin
     /// shells cost no rejections.
@@ -106,5 +119,19 @@ mod tests {
             let p = r.in_shell(0.5, 2.0).length();
             assert!((0.5 - 1e-12..=2.0 + 1e-12).contains(&p));
         }
+    }
+
+    #[test]
+    fn normal_deviates_have_zero_mean_and_unit_variance() {
+        let mut r = Rng::new(3);
+        let n = 100_000;
+        let z: Vec<f64> = (0..n).map(|_| r.normal()).collect();
+        let mean = z.iter().sum::<f64>() / n as f64;
+        let var = z.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        let beyond_2 = z.iter().filter(|x| x.abs() > 2.0).count() as f64 / n as f64;
+        // Sampling errors: mean 1/√n ≈ 0.003, variance √(2/n) ≈ 0.0045, tail fraction ≈ 0.0007.
+        assert!(mean.abs() < 0.015, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.02, "variance {var}");
+        assert!((beyond_2 - 0.0455).abs() < 0.0035, "P(|z| > 2) = {beyond_2}");
     }
 }

@@ -493,3 +493,214 @@ fn invalid_parameters_are_rejected_with_their_name() {
     );
     assert!(LfParams::default().validate().is_ok() && HfParams::default().validate().is_ok());
 }
+
+/// FNV-1a over the bits of everything a generator returns.
+fn fingerprint(a: &Agglomerate) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |x: u64| {
+        for b in x.to_le_bytes() {
+            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for p in &a.positions {
+        [p.x, p.y, p.z].iter().for_each(|v| eat(v.to_bits()));
+    }
+    a.radii.iter().for_each(|r| eat(r.to_bits()));
+    for &(i, j, c) in &a.bonds {
+        eat(((i as u64) << 32) | j as u64);
+        eat(c as u64);
+    }
+    eat(a.max_overlap_ratio.to_bits());
+    h
+}
+
+#[test]
+fn equal_primaries_are_bit_identical_to_the_generator_before_the_size_spread() {
+    // Fingerprints of the generator as it was before it could spread sizes: size_cv = 0 (the
+    // default) must draw no extra random number and run the same arithmetic.
+    let small = |seed| LfParams {
+        diameter: 1.0e-3,
+        seed,
+        ..LfParams::default()
+    };
+    for (seed, want) in [
+        (1, 0xe339_c14c_9f9d_0bb1),
+        (2, 0xcd38_5847_f0d5_561f),
+        (3, 0x7766_7430_f71b_fcb4),
+    ] {
+        assert_eq!(
+            fingerprint(&generate_lf(&small(seed)).unwrap()),
+            want,
+            "LF 1 mm seed {seed}"
+        );
+    }
+    assert_eq!(fingerprint(lf_default()), 0xa3a5_8173_6483_4d40, "LF default");
+    let hf = generate_hf(&HfParams {
+        diameter: 1.5e-3,
+        ..HfParams::default()
+    })
+    .unwrap();
+    assert_eq!(fingerprint(&hf), 0xb01d_cd93_c774_10a7, "HF 1.5 mm");
+}
+
+/// Sorted primary diameters of a list of agglomerates, pooled.
+fn pooled_diameters(aggs: &[Agglomerate]) -> Vec<f64> {
+    let mut d: Vec<f64> = aggs
+        .iter()
+        .flat_map(|a| a.radii.iter().map(|r| 2.0 * r))
+        .collect();
+    d.sort_by(f64::total_cmp);
+    d
+}
+
+fn mean_and_cv(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, var.sqrt() / mean)
+}
+
+/// Small spread LF agglomerates: D = 1 mm, d = 0.25 mm (about 35 primaries each), cv = 0.2.
+fn spread_lf(seeds: std::ops::RangeInclusive<u64>) -> Vec<Agglomerate> {
+    seeds
+        .map(|seed| {
+            generate_lf(&LfParams {
+                diameter: 1.0e-3,
+                size_cv: 0.2,
+                seed,
+                ..LfParams::default()
+            })
+            .unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn spread_diameters_are_log_normal_around_the_nominal_median() {
+    let (d_nom, cv) = (PORAVER_PRIMARY_DIAMETER, 0.2);
+    let aggs = spread_lf(1..=8);
+    let d = pooled_diameters(&aggs);
+    let n = d.len();
+    assert!(n > 200, "{n} primaries pooled");
+    // Sampling errors for n ≈ 280 (σ = 0.198): geometric mean σ/√n ≈ 1.2 %, median 1.25 σ/√n ≈
+    // 1.5 %, cv ≈ cv/√(2n) ≈ 4.5 % relative; the tolerances are about three of them. The
+    // truncation at |z| ≤ 3 lowers the cv by about 1.5 %. Pruning by the plain sum of overlaps
+    // (favouring large primaries) put the geometric mean 4.3 % low.
+    let median = d[n / 2];
+    assert!(
+        (median / d_nom - 1.0).abs() < 0.05,
+        "median {median:e} m, nominal {d_nom:e} m"
+    );
+    let geometric = (d.iter().map(|x| x.ln()).sum::<f64>() / n as f64).exp();
+    assert!(
+        (geometric / d_nom - 1.0).abs() < 0.035,
+        "geometric mean {geometric:e} m"
+    );
+    let (_, sample_cv) = mean_and_cv(&d);
+    assert!((sample_cv / cv - 1.0).abs() < 0.15, "sample cv {sample_cv}");
+    let sigma = (cv * cv).ln_1p().sqrt();
+    let bound = (3.0 * sigma).exp() * (1.0 + 1e-12);
+    assert!(d[0] >= d_nom / bound && d[n - 1] <= d_nom * bound);
+}
+
+#[test]
+fn spread_agglomerates_are_relaxed_bonded_and_deterministic() {
+    let p = LfParams::default();
+    for a in &spread_lf(1..=4) {
+        // The packer's own bound (overlap ≤ tolerance × smaller radius capped at d/2) implies
+        // this one.
+        let worst = brute_max_overlap(a);
+        assert!(worst <= p.overlap_tolerance, "seed {}: overlap {worst}", a.seed);
+        assert_eq!(a.max_overlap_ratio, worst);
+        assert_eq!(a.bonds, brute_bonds(a, |_| p.bond_gap_window));
+        let mut bonded = vec![false; a.particle_count()];
+        for &(i, j, _) in &a.bonds {
+            bonded[i as usize] = true;
+            bonded[j as usize] = true;
+        }
+        assert!(bonded.iter().all(|&b| b), "seed {}: unbonded primary", a.seed);
+        // Each primary protrudes from D by at most fill_protrusion of its own radius.
+        for (x, r) in a.positions.iter().zip(&a.radii) {
+            assert!(x.length() + r <= a.diameter / 2.0 + p.fill_protrusion * r + 1e-12);
+        }
+    }
+    assert!(bitwise_equal(&spread_lf(3..=3)[0], &spread_lf(3..=3)[0]));
+}
+
+#[test]
+fn hf_spreads_the_core_only() {
+    let p = HfParams {
+        diameter: 1.5e-3,
+        size_cv: 0.2,
+        ..HfParams::default()
+    };
+    let a = generate_hf(&p).unwrap();
+    let core: Vec<f64> = (0..a.particle_count())
+        .filter(|&i| a.kinds[i] == PrimaryKind::Core)
+        .map(|i| 2.0 * a.radii[i])
+        .collect();
+    let (_, core_cv) = mean_and_cv(&core);
+    // About 80 core primaries: cv/√(2n) ≈ 8 % sampling error.
+    assert!((core_cv / 0.2 - 1.0).abs() < 0.3, "core cv {core_cv}");
+    let wax = a
+        .kinds
+        .iter()
+        .zip(&a.radii)
+        .filter(|(k, _)| **k == PrimaryKind::Coating);
+    assert!(wax.clone().count() > 0);
+    assert!(wax
+        .into_iter()
+        .all(|(_, &r)| r == p.coating_primary_diameter / 2.0));
+    let core_r = a.diameter / 2.0 - p.coating_thickness;
+    for i in 0..a.particle_count() {
+        if a.kinds[i] == PrimaryKind::Core {
+            assert!(a.positions[i].length() + a.radii[i] <= core_r + 1e-12);
+        }
+    }
+    assert!(brute_max_overlap(&a) <= p.overlap_tolerance);
+    assert_eq!(
+        a.bonds,
+        brute_bonds(&a, |c| match c {
+            BondClass::Core => p.core_bond_gap_window,
+            BondClass::Coating => p.coating_bond_gap_window,
+        })
+    );
+}
+
+#[test]
+fn spread_agglomerates_round_trip_through_the_file() {
+    let a = &spread_lf(2..=2)[0];
+    let path = temp_path("spread");
+    a.save(&path).unwrap();
+    let b = Agglomerate::load(&path).unwrap();
+    std::fs::remove_file(&path).ok();
+    assert!(bitwise_equal(a, &b));
+}
+
+#[test]
+fn size_cv_is_checked_and_optional_in_stored_parameters() {
+    let lf = LfParams::default();
+    for cv in [-0.1, 0.5, f64::NAN] {
+        let e = generate_lf(&LfParams { size_cv: cv, ..lf }).unwrap_err();
+        assert!(e.to_string().contains("`size_cv`"), "{e}");
+    }
+    // d·exp(3σ) = 0.6 mm × 2.42 does not fit in D = 1 mm.
+    let e = generate_lf(&LfParams {
+        diameter: 1.0e-3,
+        primary_diameter: 0.6e-3,
+        size_cv: 0.3,
+        ..lf
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("agglomerate diameter"), "{e}");
+    let e = generate_hf(&HfParams {
+        size_cv: 0.5,
+        ..HfParams::default()
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("`size_cv`"), "{e}");
+    // Parameters stored before the spread existed read as equal primaries.
+    let mut v = serde_json::to_value(lf).unwrap();
+    v.as_object_mut().unwrap().remove("size_cv");
+    assert_eq!(serde_json::from_value::<LfParams>(v).unwrap(), lf);
+}

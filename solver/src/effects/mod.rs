@@ -217,6 +217,12 @@ impl Effects {
             .collect()
     }
 
+    /// The agglomerate generators' `size_cv` (`LfParams::size_cv`, `HfParams::size_cv`) these
+    /// effects ask for: the `size_spread` cv, or 0 (equal primaries) when it is off.
+    pub fn size_cv(&self) -> f64 {
+        self.size_spread.map_or(0.0, |s| s.cv)
+    }
+
     pub fn is_empty(&self) -> bool {
         *self == Effects::default()
     }
@@ -240,7 +246,8 @@ impl Effects {
     /// `plasticity`) and the contact law's adhesion. Idempotent: rigs run it before they choose
     /// the time step (bond damping enters the advisor), and every first advance runs it again for
     /// scenes built by hand. `coating` (agglomerate placement, rig/place.rs), `compliance` (the
-    /// SPT plate) and `size_spread` (the generators) act where they belong.
+    /// SPT plate) and `size_spread` (the generators, through [`Effects::size_cv`]) act where they
+    /// belong.
     pub fn apply(scene: &mut Scene) -> Result<(), SolverError> {
         let fx = scene.effects;
         let wall_materials: Vec<MaterialId> = scene.walls.iter().map(|w| w.material).collect();
