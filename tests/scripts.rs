@@ -309,9 +309,10 @@ fn rig_effects_change_the_run_and_are_recorded() {
         import "rigs" as rigs;
         let m = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
         let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
-        let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: m,
-            bond: bond_model("microcracking", #{ youngs: 502.0 * MPa, poisson: 0.2, yield_stress: 1.0 * MPa,
-                                                 weakening: 0.5, breakage_strain: 0.0033 }) });
+        let agg_bond = bond_model("microcracking", #{ youngs: 502.0 * MPa, poisson: 0.2, yield_stress: 1.0 * MPa,
+                                                      weakening: 0.5, breakage_strain: 0.0033 });
+        let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: m, bond: agg_bond });
+        agg.save(out("agg.json"));
         let s = scene(#{ effects: #{ rolling: #{ friction: 0.1 } } });
         let opts = #{ agglomerate: agg, plate_material: steel, scene: s, speed: 1.0, max_displacement: 0.03 * mm,
                       contact: #{ restitution: 0.5, sliding_friction: 0.5 } };
@@ -319,6 +320,14 @@ fn rig_effects_change_the_run_and_are_recorded() {
         opts.effects = #{ coating: #{ thickness: 0.3, stiffening: 3.0 } };
         let coated = rigs::spt(opts);
         if coated.curve.y == plain.curve.y { throw "the coating changed nothing"; }
+        if plain.plate_mass != () { throw "a plate mass without compliance"; }
+        opts.effects = #{ size_spread: #{ cv: 0.2 }, compliance: #{ stiffness: 2.0e4 } };
+        let spread = rigs::spt(opts);
+        if spread.plate_mass == () || spread.plate_mass <= 0.0 { throw "no plate mass with compliance"; }
+        if spread.curve.y == plain.curve.y { throw "size spread and compliance changed nothing"; }
+        opts.agglomerate = load_agglomerate(out("agg.json"), #{ material: m, bond: agg_bond });
+        try { rigs::spt(opts); throw "a loaded agglomerate cannot be spread"; }
+        catch (e) { if !`${e}`.contains("loaded from a file") { throw e; } }
         print(`${effect_names().len()} effects`);
     "#;
     let run = script(&dir, "effects.rhai", source, &["--backend", "cpu"]);
@@ -326,7 +335,7 @@ fn rig_effects_change_the_run_and_are_recorded() {
     assert!(run.stdout.contains("8 effects"), "{}", run.stdout);
     let m = manifest(&dir.join("out"));
     let sets = m["extra"]["effects"].as_array().expect("effects in the manifest");
-    assert_eq!(sets.len(), 2, "{sets:?}");
+    assert_eq!(sets.len(), 3, "{sets:?}");
     assert_eq!(sets[0]["rolling"]["friction"], 0.1);
     assert_eq!(sets[1]["coating"]["stiffening"], 3.0);
     assert_eq!(sets[1]["rolling"]["friction"], 0.1, "the scene's effects stay on");

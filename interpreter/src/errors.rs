@@ -28,6 +28,14 @@ impl<T, E: std::fmt::Display> OrScript<T> for Result<T, E> {
     }
 }
 
+/// A binding error's text without Rhai's decoration, to prefix it with more context.
+pub fn bare_message(e: &EvalAltResult) -> String {
+    match e {
+        EvalAltResult::ErrorRuntime(d, _) => d.to_string(),
+        other => other.to_string(),
+    }
+}
+
 /// Runs a library call and turns a panic inside it into a script error too, so that no panic ever
 /// ends a user's session: the error carries the line of the call like any other.
 pub fn guarded<T>(call: impl FnOnce() -> ScriptResult<T>) -> ScriptResult<T> {

@@ -33,13 +33,61 @@ pub struct Assignment {
     pub bond_diameter_ratio: f64,
 }
 
+/// How a generated agglomerate was made, so that a rig's `size_spread` effect can make it again
+/// with spread primaries (same seed, same everything else).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum Recipe {
+    Lf(LfParams),
+    Hf(HfParams),
+}
+
+impl Recipe {
+    fn size_cv(&self) -> f64 {
+        match self {
+            Recipe::Lf(p) => p.size_cv,
+            Recipe::Hf(p) => p.size_cv,
+        }
+    }
+
+    fn generate(&self) -> ScriptResult<Agglomerate> {
+        guarded(|| match self {
+            Recipe::Lf(p) => generate_lf(p).or_script(),
+            Recipe::Hf(p) => generate_hf(p).or_script(),
+        })
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct AgglomerateValue {
     pub geometry: Arc<Agglomerate>,
     pub assignment: Option<Assignment>,
+    /// None for an agglomerate loaded from a file.
+    pub recipe: Option<Recipe>,
 }
 
 impl AgglomerateValue {
+    /// This agglomerate with primary diameters of coefficient of variation `cv` (the
+    /// `size_spread` effect): generated again from its recipe unless it already has that spread.
+    pub fn with_size_cv(self, cv: f64) -> ScriptResult<AgglomerateValue> {
+        let Some(recipe) = self.recipe else {
+            return Err(script_error(
+                "the size_spread effect makes the agglomerate again with spread primaries: it needs one made by agglomerate_lf or agglomerate_hf, not one loaded from a file",
+            ));
+        };
+        if recipe.size_cv() == cv {
+            return Ok(self);
+        }
+        let recipe = match recipe {
+            Recipe::Lf(p) => Recipe::Lf(LfParams { size_cv: cv, ..p }),
+            Recipe::Hf(p) => Recipe::Hf(HfParams { size_cv: cv, ..p }),
+        };
+        Ok(AgglomerateValue {
+            geometry: Arc::new(recipe.generate()?),
+            recipe: Some(recipe),
+            ..self
+        })
+    }
+
     pub fn assignment(&self) -> ScriptResult<&Assignment> {
         self.assignment.as_ref().ok_or_else(|| {
             script_error(
@@ -231,10 +279,11 @@ pub fn add_agglomerate(
     Ok(range.start as INT..range.end as INT)
 }
 
-fn assigned(geometry: Agglomerate, assignment: Assignment) -> AgglomerateValue {
+fn assigned(geometry: Agglomerate, assignment: Assignment, recipe: Option<Recipe>) -> AgglomerateValue {
     AgglomerateValue {
         geometry: Arc::new(geometry),
         assignment: Some(assignment),
+        recipe,
     }
 }
 
@@ -248,7 +297,8 @@ pub mod functions {
         let o = OptionMap::new(ctx.engine(), "agglomerate_lf", &opts, &known)?;
         let (params, assignment) = (read_lf(&o)?, read_assignment(&o, AgglomerateModel::Lf)?);
         RunContext::of(&ctx).used_seed(params.seed);
-        guarded(|| generate_lf(&params).or_script()).map(|g| assigned(g, assignment))
+        let recipe = Recipe::Lf(params);
+        recipe.generate().map(|g| assigned(g, assignment, Some(recipe)))
     }
 
     #[rhai_fn(return_raw)]
@@ -257,7 +307,8 @@ pub mod functions {
         let o = OptionMap::new(ctx.engine(), "agglomerate_hf", &opts, &known)?;
         let (params, assignment) = (read_hf(&o)?, read_assignment(&o, AgglomerateModel::Hf)?);
         RunContext::of(&ctx).used_seed(params.seed);
-        guarded(|| generate_hf(&params).or_script()).map(|g| assigned(g, assignment))
+        let recipe = Recipe::Hf(params);
+        recipe.generate().map(|g| assigned(g, assignment, Some(recipe)))
     }
 
     #[rhai_fn(name = "load_agglomerate", return_raw)]
@@ -274,7 +325,7 @@ pub mod functions {
             assignment_keys(geometry.model),
         )?;
         let assignment = read_assignment(&o, geometry.model)?;
-        Ok(assigned(geometry, assignment))
+        Ok(assigned(geometry, assignment, None))
     }
 
     #[rhai_fn(return_raw)]
@@ -283,6 +334,7 @@ pub mod functions {
         Ok(AgglomerateValue {
             geometry: Arc::new(geometry),
             assignment: None,
+            recipe: None,
         })
     }
 }

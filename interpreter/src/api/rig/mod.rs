@@ -13,7 +13,7 @@ use super::scene::{read_interaction, SceneRef, SceneState};
 use crate::backend::BackendKind;
 use crate::context::RunContext;
 use crate::curve::Curve;
-use crate::errors::{script_error, OrScript, ScriptResult};
+use crate::errors::{bare_message, script_error, OrScript, ScriptResult};
 use crate::frames;
 use crate::options::OptionMap;
 use dembpm_solver::rig::place::AgglomerateMaterials;
@@ -81,7 +81,7 @@ fn fill_contacts(what: &str, o: &OptionMap, scene: &mut Scene, ids: &[MaterialId
 
 /// Reads the shared keys and the wall material under `wall_key`.
 pub fn prepare(ctx: &NativeCallContext, what: &str, o: &OptionMap, wall_key: &str) -> ScriptResult<Prepared> {
-    let agglomerate = o.object::<AgglomerateValue>("agglomerate", "an agglomerate")?;
+    let mut agglomerate = o.object::<AgglomerateValue>("agglomerate", "an agglomerate")?;
     let wall = o.object::<MaterialValue>(wall_key, "a material")?;
     let mut state = base(ctx, what, o)?;
     if let Some(name) = o.text_opt("backend")? {
@@ -95,6 +95,11 @@ pub fn prepare(ctx: &NativeCallContext, what: &str, o: &OptionMap, wall_key: &st
         state.scene.effects = state.scene.effects.merged(&given);
     }
     RunContext::of(ctx).used_effects(&effects_json(&state.scene.effects));
+    if state.scene.effects.size_spread.is_some() {
+        agglomerate = agglomerate
+            .with_size_cv(state.scene.effects.size_cv())
+            .map_err(|e| script_error(format!("{what}: {}", bare_message(&e))))?;
+    }
     let materials = scene_materials(&mut state, agglomerate.assignment()?)?;
     let wall = state.material_id(&wall.0)?;
     fill_contacts(

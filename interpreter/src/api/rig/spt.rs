@@ -6,7 +6,7 @@
 use super::{curve_of, prepare, Frames, SHARED_KEYS};
 use crate::backend::{self, BackendKind};
 use crate::context::RunContext;
-use crate::errors::{guarded, script_error, OrScript, ScriptResult};
+use crate::errors::{bare_message, guarded, script_error, OrScript, ScriptResult};
 use crate::options::{shown, OptionMap};
 use crate::progress::Progress;
 use dembpm_solver::rig::spt::{run_batch, SptConfig, SptResult, SptRun, SptSample, StopReason};
@@ -146,6 +146,8 @@ fn result_map(r: &SptResult) -> Map {
     put("microcrack_energy", r.microcrack_energy.into());
     put("steps", (r.steps as INT).into());
     put("dt", r.dt.into());
+    // The compliance effect's plate mass (rig/spt.rs plate_mass); () without the effect.
+    put("plate_mass", r.plate_mass.map_or(Dynamic::UNIT, Dynamic::from));
     let stopped = match r.stopped_by {
         StopReason::MaxDisplacement => "max_displacement",
         StopReason::ForceDrop => "force_drop",
@@ -191,7 +193,8 @@ pub mod functions {
                         shown(ctx.engine(), v)
                     ))
                 })?;
-                setup(&ctx, &opts).map_err(|e| script_error(format!("spt_batch: run {k}: {}", bare(&e))))
+                setup(&ctx, &opts)
+                    .map_err(|e| script_error(format!("spt_batch: run {k}: {}", bare_message(&e))))
             })
             .collect::<ScriptResult<Vec<_>>>()?;
         let results = run_all(&ctx, setups)?;
@@ -199,13 +202,5 @@ pub mod functions {
             .iter()
             .map(|r| Dynamic::from(r.as_ref().map_or_else(error_map, result_map)))
             .collect())
-    }
-}
-
-/// A binding error's text without Rhai's decoration, to prefix it with the batch index.
-fn bare(e: &rhai::EvalAltResult) -> String {
-    match e {
-        rhai::EvalAltResult::ErrorRuntime(d, _) => d.to_string(),
-        other => other.to_string(),
     }
 }
