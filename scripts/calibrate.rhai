@@ -1,39 +1,45 @@
 // Calibration of the low-fidelity (LF) particle against the averaged single-particle curve of the
 // 2.0–2.5 mm fraction, as paper 001 calibrates it: the parameters the sensitivity study found
 // sensitive (by default Young's modulus of primaries and bonds and the bond breakage strain) are
-// fitted by a particle swarm minimising ‖F_measured − F_simulated‖₂ at matched displacements;
-// every other parameter keeps its assumed value (lf::parameters(), docs/parameters.md).
+// fitted by minimising ‖F_measured − F_simulated‖₂ at matched displacements: a particle swarm over
+// the bounds, then a Nelder–Mead refinement from its best point, restarted where it stalls
+// (refine::fit); every other parameter keeps its assumed value (lf::parameters(),
+// docs/parameters.md).
 //
 //   dembpm script scripts/calibrate.rhai [--set data=../shared/data/spt_mean_2.0-2.5mm.csv]
 //
 // Writes into the output folder: fitted.json (the fitted and fixed parameters, the objective, the
-// paper's values, where the fit deviates, simulations per second), convergence.csv / .png / .svg
-// (best objective per iteration, time per iteration), fit.png / .svg (measured, calibrated and
-// paper-parameter curves), fit_curve.csv, pso_checkpoint.json, and manifest.json. Rerunning with
-// the same --out resumes from the checkpoint (`--set fresh=true` starts again).
+// paper's values, where the fit deviates, the evaluations and stages of the fit, simulations per
+// second), convergence.csv / .png / .svg (best objective after each objective call, against the
+// evaluations), fit.png / .svg (measured, calibrated and paper-parameter curves), fit_curve.csv,
+// fit_checkpoint.json, and manifest.json. Rerunning with the same --out resumes from the
+// checkpoint without repeating a finished test (`--set fresh=true` starts again).
 //
-// Cost (2 CPU cores): the default, 8 particles × 8 iterations of the 2.28 mm LF test at 0.5 m/s,
-// is 64 tests plus 2 for the fit plot, about 12 CPU-seconds each (stiff members more): some 7
-// minutes on two free cores; 17 minutes were measured on a machine shared with other jobs. The
-// papers' size, e.g. --set particles=20 --set iterations=40 --set speed=0.05
-// --set sample_spacing=1 (a swarm of 20, the usual default for two unknowns, at the rig's
-// quasi-static speed), is 800 tests of about two CPU-minutes each: a GPU, or 13 hours on two cores.
+// Cost (2 CPU cores): the default, a swarm of 8 particles × 5 iterations of the 2.28 mm LF test at
+// 0.5 m/s and the refinement, is at most 100 tests plus 2 for the fit plot, about 12 CPU-seconds
+// each (stiff members more): up to some 11 minutes on two free cores. The papers' swarm size, e.g.
+// --set particles=20 --set iterations=40 --set max_evaluations=900 --set speed=0.05
+// --set sample_spacing=1 (at the rig's quasi-static speed), is some 900 tests of about two
+// CPU-minutes each: a GPU, or 15 hours on two cores.
 //
 // Knobs (--set key=value):
 //   data                 measured curve (displacement_m, force_N), relative to the current folder
 //   parameters           the fitted parameters, comma-separated names of lf::parameters()
 //   <name>_min, <name>_max   bounds of a fitted parameter (SI; defaults below)
 //   <name>               the value of an assumed parameter (SI), e.g. --set yield_fraction=0.9
-//   particles, iterations, seed, inertia, cognitive, social     the swarm
+//   particles, iterations, seed, inertia, cognitive, social     the first swarm
+//   max_evaluations      the tests the whole fit may run (100); particles × iterations alone: no
+//                        refinement
+//   x_tol, restarts, target     the refinement (refine::fit: 1e-4 of each range, 4, 0 N)
 //   points               displacements at which the curves are compared (81: every 5 µm)
 //   diameter, primary_diameter, max_displacement [mm], speed [m/s], sample_spacing [µm],
 //   dt_safety, stop_fraction, agglomerate_seed     the test (lf::rig_from_args)
 //   fresh                true: ignore an existing checkpoint
 // A test-sized run: --set diameter=0.8 --set max_displacement=0.05 --set particles=3
-//                   --set iterations=2
+//                   --set iterations=2 --set max_evaluations=10
 
 import "lf" as lf;
-import "pso" as pso;
+import "refine" as refine;
 import "objective" as objective;
 import "curves" as curves;
 
@@ -70,7 +76,7 @@ fn with_values(fixed, names, x) {
 }
 
 // A failed simulation scores ten times the distance of a test that carries no force at all: worse
-// than any real curve, yet finite so the swarm goes on.
+// than any real curve, yet finite so the fit goes on.
 let flat = curve([measured.x[0], measured.x[measured.len - 1]], [0.0, 0.0]);
 let penalty = 10.0 * objective::l2(measured, flat, points);
 let score = |r| if "error" in r { penalty } else { objective::l2(measured, r.curve, points) };
@@ -80,21 +86,21 @@ let objective_fn = |swarm| {
     results.map(score)
 };
 
-let checkpoint = out("pso_checkpoint.json");
+let checkpoint = out("fit_checkpoint.json");
 if arg("fresh", false) { remove_file(checkpoint); }
 let clock = timestamp();
-let best = pso::minimize(objective_fn, #{
-    bounds: bounds, particles: arg("particles", 8), iterations: arg("iterations", 8),
+let best = refine::fit(objective_fn, #{
+    bounds: bounds, particles: arg("particles", 8), iterations: arg("iterations", 5),
     seed: arg("seed", 1), inertia: arg("inertia", 0.72), cognitive: arg("cognitive", 1.49),
-    social: arg("social", 1.49), checkpoint: checkpoint });
+    social: arg("social", 1.49), max_evaluations: arg("max_evaluations", 100),
+    x_tol: arg("x_tol", 1.0e-4), restarts: arg("restarts", 4), target: arg("target", 0.0),
+    checkpoint: checkpoint });
 let wall = clock.elapsed;
-pso::save_history(best, out("convergence"), "LF calibration: best objective per iteration");
+refine::save_history(best, out("convergence"), "LF calibration: best objective against the tests run");
 
-// Simulations per second while the swarm ran: all tests over the time spent in the objective
-// (iterations resumed from a checkpoint count with the time they took then).
-let busy = 0.0;
-for s in best.seconds { busy += s; }
-let per_second = best.evaluations.to_float() / busy;
+// Simulations per second while the fit ran: all tests over the time spent in the objective (calls
+// resumed from a checkpoint count with the time they took then).
+let per_second = best.evaluations.to_float() / best.seconds;
 
 // The calibrated and the paper's parameters, one batch: the fit plot and where the fit deviates.
 let paper = #{ youngs: 502.0e6, breakage_strain: 0.0033 };
@@ -117,15 +123,15 @@ let report = #{
     breakage_force_N: r.breakage_force, breakage_displacement_m: r.breakage_displacement,
     breakage_force_error: (r.breakage_force - peak.y) / peak.y,
     breakage_displacement_error: (r.breakage_displacement - peak.x) / peak.x,
-    inertia_number: r.inertia_number, iterations: best.iterations, simulations: best.evaluations,
-    simulations_per_s: per_second, wall_s: wall, rig: rig
+    inertia_number: r.inertia_number, evaluations: best.evaluations, stop: best.stop,
+    stages: best.stages, simulations_per_s: per_second, wall_s: wall, rig: rig
 };
 for k in 0..names.len() {
     report.fitted[names[k]] = best.x[k];
     report.bounds[names[k]] = bounds[k];
 }
 write_json(out("fitted.json"), report);
-for key in ["fitted", "objective", "objective_rerun", "objective_paper_parameters", "simulations_per_s",
+for key in ["fitted", "objective", "evaluations", "objective_rerun", "objective_paper_parameters", "simulations_per_s",
             "breakage_force_error", "breakage_displacement_error", "rms_by_window_N"] {
     record(key, report[key]);
 }
@@ -133,4 +139,7 @@ print(`fitted ${report.fitted} (paper 001 Table 2: youngs 502e6, breakage_strain
 print(`objective ${best.f} N (re-run ${report.objective_rerun} N; paper's values ${report.objective_paper_parameters} N)`);
 print(`breakage ${r.breakage_force} N at ${r.breakage_displacement / mm} mm (measured ${peak.y} N at ${peak.x / mm} mm)`);
 print(`rms by window [N]: ${report.rms_by_window_N}`);
-print(`${best.evaluations} simulations, ${per_second} per second of objective time`);
+for s in best.stages {
+    print(`${s.kind}: ${s.evaluations} tests, objective ${s.f_start} -> ${s.f} N`);
+}
+print(`${best.evaluations} simulations (${best.stop}), ${per_second} per second of objective time`);

@@ -175,8 +175,10 @@ fn an_interrupted_swarm_resumes_to_the_uninterrupted_result() {
     assert!(refused.stderr.contains("other settings"), "{}", refused.stderr);
 }
 
-/// The calibration script resumes too: two iterations, then four from the checkpoint, equal four
-/// at once in the fitted values, the objective and the convergence history.
+/// The calibration script resumes too: a fit with a swarm of two iterations, then one of four from
+/// the checkpoint, equals four at once in the fitted values, the objective, the evaluations and the
+/// convergence history (the logged refinement after the shorter swarm is dropped, the swarm's
+/// first two iterations are not run again).
 #[test]
 fn the_calibration_script_resumes_from_its_checkpoint() {
     let data = measured_curve(&scratch("calibration-data"));
@@ -197,14 +199,23 @@ fn the_calibration_script_resumes_from_its_checkpoint() {
     );
     assert_eq!(a["fitted"], b["fitted"]);
     assert_eq!(a["objective"], b["objective"]);
-    let best_f = |dir: &Path| -> Vec<String> {
+    assert_eq!(a["evaluations"], b["evaluations"]);
+    assert_eq!(a["stages"], b["stages"]);
+    // call, stage, kind, evaluations, best_f (the time column differs).
+    let convergence = |dir: &Path| -> Vec<String> {
         data_rows(&dir.join("out/convergence.csv"))
             .iter()
-            .map(|l| l.split(',').nth(1).unwrap().to_string())
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
             .collect()
     };
-    assert_eq!(best_f(&whole), best_f(&parts));
-    assert_eq!(best_f(&whole).len(), 4);
+    let rows = convergence(&whole);
+    assert_eq!(rows, convergence(&parts));
+    let kinds: Vec<&str> = rows.iter().map(|r| r.split(',').nth(2).unwrap()).collect();
+    assert_eq!(kinds[..4], ["swarm"; 4], "{rows:?}");
+    assert!(
+        kinds.len() > 4 && kinds[4..].iter().all(|k| *k == "nelder_mead"),
+        "the swarm is followed by the refinement: {rows:?}"
+    );
 }
 
 /// The sweep's command line; the CPU backend is deterministic by design, so an uninterrupted and a
@@ -362,6 +373,8 @@ fn small_calibration(data: &str) -> Vec<&str> {
         "speed=0.5",
         "--set",
         "particles=3",
+        "--set",
+        "max_evaluations=16",
     ]
 }
 
@@ -401,7 +414,7 @@ fn the_calibration_script_writes_its_results() {
             "fit.png",
             "fit.svg",
             "fit_curve.csv",
-            "pso_checkpoint.json",
+            "fit_checkpoint.json",
         ],
     );
     let fitted = json(&out.join("fitted.json"));
@@ -410,7 +423,11 @@ fn the_calibration_script_writes_its_results() {
     let strain = number(&fitted["fitted"]["breakage_strain"]);
     assert!((0.001..=0.01).contains(&strain), "{strain}");
     assert!(number(&fitted["objective"]) > 0.0);
-    assert_eq!(fitted["simulations"], 6);
+    // The swarm's 3 × 2 tests, then the refinement up to the budget of 16.
+    let evaluations = fitted["evaluations"].as_u64().unwrap();
+    assert!((7..=16).contains(&evaluations), "{evaluations} evaluations");
+    assert_eq!(fitted["stages"][0]["evaluations"], 6);
+    assert_eq!(fitted["stages"][1]["kind"], "nelder_mead");
     assert!(number(&fitted["simulations_per_s"]) > 0.0);
     assert_eq!(fitted["paper_001_table_2"]["youngs"], 502.0e6);
     assert!(
@@ -418,7 +435,11 @@ fn the_calibration_script_writes_its_results() {
         "a fitted parameter is not listed as fixed"
     );
     assert_eq!(fitted["rms_by_window_N"].as_array().unwrap().len(), 4);
-    assert_eq!(data_rows(&out.join("convergence.csv")).len(), 2);
+    let calls = data_rows(&out.join("convergence.csv"));
+    assert!(
+        calls.len() > 2 && calls[calls.len() - 1].split(',').nth(3) == Some(&*evaluations.to_string()),
+        "one row per objective call, the last at {evaluations} evaluations: {calls:?}"
+    );
     let manifest = cli::manifest(&out);
     assert!(manifest["extra"]["objective"].as_f64().is_some());
 }

@@ -35,6 +35,7 @@ fn small_settings(name: &str) -> Option<&'static [&'static str]> {
             "max_displacement=0.06",
             "particles=3",
             "iterations=2",
+            "max_evaluations=10",
         ]),
         "sensitivity.rhai" => Some(&[
             "diameter=0.8",
