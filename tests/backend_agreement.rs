@@ -237,8 +237,9 @@ fn a_blow_up_is_reported_like_on_the_cpu() {
 #[test]
 fn agglomerate_compression_agrees_until_the_first_breaks() {
     use dembpm_solver::agglomerate::{generate_lf, LfParams};
-    use dembpm_solver::rig::paper::{PaperModel, PaperParameters};
-    use dembpm_solver::rig::spt::{SptConfig, SptRun};
+    use dembpm_solver::effects::Effects;
+    use dembpm_solver::rig::spt::SptConfig;
+    use dembpm_tests::spt::{lf_spt, plate_history, worst_before_first_break};
     let Some(mut gpu) = gpu_support::gpu_backend("agglomerate agreement") else {
         return;
     };
@@ -248,16 +249,12 @@ fn agglomerate_compression_agrees_until_the_first_breaks() {
         ..LfParams::default()
     })
     .expect("LF agglomerate");
-    let (base, materials, steel) = PaperParameters::of(PaperModel::Lf228)
-        .scene(5)
-        .expect("paper scene");
     let config = SptConfig {
         speed: 3.0,
         initial_gap: 0.0,
         ..SptConfig::default()
     };
-    let run = SptRun::new(base, &agg, &materials, steel, config).expect("SPT scene");
-    let (top, bottom) = (run.top.index(), run.bottom.index());
+    let run = lf_spt(&agg, Effects::default(), config, 5);
     println!(
         "{} particles, {} bonds, Δt = {:.3e} s",
         run.scene.particles.len(),
@@ -265,27 +262,11 @@ fn agglomerate_compression_agrees_until_the_first_breaks() {
         run.scene.options.dt.unwrap()
     );
     let (sample, samples) = (100, 30);
-    let history = |backend: &mut dyn Backend| {
-        let mut s = run.scene.clone();
-        let mut h = Vec::new();
-        for _ in 0..samples {
-            backend.advance(&mut s, sample).expect("advances");
-            h.push((
-                s.walls[top].normal_force(),
-                s.walls[bottom].normal_force(),
-                s.bonds.breaks.len(),
-            ));
-        }
-        (h, s)
-    };
-    let (hc, sc) = history(&mut CpuBackend::new(Some(1)).unwrap());
-    let (hg, sg) = history(&mut gpu);
-    let peak = hc.iter().map(|x| x.0.max(x.1)).fold(0.0, f64::max);
-    let mut worst: f64 = 0.0;
+    let (hc, bc) = plate_history(&mut CpuBackend::new(Some(1)).unwrap(), &run, samples, sample);
+    let (hg, bg) = plate_history(&mut gpu, &run, samples, sample);
     for (k, (c, g)) in hc.iter().zip(&hg).enumerate() {
-        let d = (c.0 - g.0).abs().max((c.1 - g.1).abs()) / peak;
         println!(
-            "step {:5}: top CPU {:.6e} GPU {:.6e} N, bottom CPU {:.6e} GPU {:.6e} N, breaks {} / {}, {d:.1e}",
+            "step {:5}: top CPU {:.6e} GPU {:.6e} N, bottom CPU {:.6e} GPU {:.6e} N, breaks {} / {}",
             (k + 1) * sample as usize,
             c.0,
             g.0,
@@ -294,11 +275,8 @@ fn agglomerate_compression_agrees_until_the_first_breaks() {
             c.2,
             g.2
         );
-        if c.2 == 0 && g.2 == 0 {
-            worst = worst.max(d);
-        }
     }
-    let (bc, bg) = (&sc.bonds.breaks, &sg.bonds.breaks);
+    let (worst, peak, _) = worst_before_first_break(&hc, &hg);
     println!(
         "peak force {peak:.4e} N; worst difference before the first break {worst:.2e}; breaks CPU {}, GPU {}",
         bc.len(),

@@ -4,11 +4,9 @@
 //! fail with the effect off.
 
 use dembpm_solver::agglomerate::{generate_lf, Agglomerate, LfParams};
-use dembpm_solver::cpu::CpuBackend;
 use dembpm_solver::effects::{Effects, SizeSpread};
-use dembpm_solver::rig::paper::{PaperModel, PaperParameters};
-use dembpm_solver::rig::spt::{run_batch, SptConfig, SptRun};
-use dembpm_solver::scene::Scene;
+use dembpm_solver::rig::spt::{SptConfig, SptRun};
+use dembpm_tests::spt::{finish_on_cpu, lf_spt};
 
 const CV: f64 = 0.2;
 
@@ -70,27 +68,17 @@ fn replicates_scatter_in_primary_size_only_with_the_spread() {
 
 /// Plate displacement of each replicate's first micro-crack in the SPT.
 fn first_microcracks(effects: Effects, seeds: &[u64]) -> Vec<f64> {
-    let cpu = CpuBackend::new(None).unwrap();
+    // The first micro-cracks come at 48–85 µm of plate travel.
+    let config = SptConfig {
+        speed: 0.4,
+        max_displacement: 0.1e-3,
+        ..SptConfig::default()
+    };
     let mut runs: Vec<SptRun> = seeds
         .iter()
-        .map(|&seed| {
-            let agg = replicate(&effects, seed);
-            let (mut scene, materials, steel) = PaperParameters::of(PaperModel::Lf228).scene(1).unwrap();
-            scene.effects = effects;
-            // The first micro-cracks come at 48–85 µm of plate travel.
-            let config = SptConfig {
-                speed: 0.4,
-                max_displacement: 0.1e-3,
-                ..SptConfig::default()
-            };
-            SptRun::new(scene, &agg, &materials, steel, config).unwrap()
-        })
+        .map(|&seed| lf_spt(&replicate(&effects, seed), effects, config.clone(), 1))
         .collect();
-    let mut advance =
-        |scenes: &mut [Scene], steps: u64| scenes.iter_mut().map(|s| cpu.advance(s, steps)).collect();
-    for status in run_batch(&mut runs, &mut advance, &mut |_, _| {}) {
-        status.unwrap();
-    }
+    finish_on_cpu(&mut runs);
     runs.iter()
         .map(|r| {
             let res = r.result();

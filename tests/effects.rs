@@ -9,14 +9,13 @@ mod gpu_support;
 
 use bond_pair::{pair, rel, Frame, D_B, L0};
 use dembpm_solver::agglomerate::{generate_lf, LfParams};
-use dembpm_solver::backend::Backend;
 use dembpm_solver::cpu::CpuBackend;
 use dembpm_solver::effects::{Coating, Effects, Plasticity, Rolling, SizeSpread, Viscosity, WallFriction};
 use dembpm_solver::model::params::Parameters;
-use dembpm_solver::rig::paper::{PaperModel, PaperParameters};
 use dembpm_solver::rig::spt::{SptConfig, SptRun};
 use dembpm_solver::scene::{BondLaw, CrackLimits, Interaction, Material, Scene, WallShape};
 use dembpm_solver::DVec3;
+use dembpm_tests::spt::{finish_on_cpu, lf_spt, plate_history, worst_before_first_break};
 
 const G: f64 = 9.81;
 
@@ -230,14 +229,12 @@ fn small_spt(effects: Effects, speed: f64, max_displacement: f64) -> SptRun {
         ..Default::default()
     })
     .unwrap();
-    let (mut scene, materials, steel) = PaperParameters::of(PaperModel::Lf228).scene(1).unwrap();
-    scene.effects = effects;
     let config = SptConfig {
         speed,
         max_displacement,
         ..Default::default()
     };
-    SptRun::new(scene, &agg, &materials, steel, config).unwrap()
+    lf_spt(&agg, effects, config, 1)
 }
 
 /// `coating`: exactly the bonds whose two primaries both lie at r ≥ R − t (counted here from the
@@ -280,14 +277,7 @@ fn coating_effect_stiffens_the_outer_shell_and_the_initial_loading() {
     assert!(expected > 0 && expected < agg.bonds.len());
     assert_eq!(stiff, expected);
     let force_at = |mut run: SptRun| {
-        let cpu = CpuBackend::new(None).unwrap();
-        let mut advance =
-            |scenes: &mut [Scene], steps: u64| scenes.iter_mut().map(|s| cpu.advance(s, steps)).collect();
-        for r in
-            dembpm_solver::rig::spt::run_batch(std::slice::from_mut(&mut run), &mut advance, &mut |_, _| {})
-        {
-            r.unwrap();
-        }
+        finish_on_cpu(std::slice::from_mut(&mut run));
         run.result().samples.last().unwrap().force
     };
     let (f_on, f_off) = (force_at(on), force_at(off));
@@ -362,39 +352,15 @@ fn scene_effects_agree_between_cpu_and_gpu() {
         ),
     ];
     for (name, effects) in cases {
-        let (mut base, materials, steel) = PaperParameters::of(PaperModel::Lf228).scene(5).unwrap();
-        base.effects = effects;
         let config = SptConfig {
             speed: 3.0,
             initial_gap: 0.0,
             ..SptConfig::default()
         };
-        let run = SptRun::new(base, &agg(effects.size_cv()), &materials, steel, config).unwrap();
-        let (top, bottom) = (run.top.index(), run.bottom.index());
-        let history = |backend: &mut dyn Backend| {
-            let mut s = run.scene.clone();
-            (0..30)
-                .map(|_| {
-                    backend.advance(&mut s, 100).expect("advances");
-                    let w = &s.walls;
-                    (
-                        w[top].normal_force(),
-                        w[bottom].normal_force(),
-                        s.bonds.breaks.len(),
-                    )
-                })
-                .collect::<Vec<_>>()
-        };
-        let hc = history(&mut CpuBackend::new(Some(1)).unwrap());
-        let hg = history(&mut gpu);
-        let peak = hc.iter().map(|x| x.0.max(x.1)).fold(0.0, f64::max);
-        let worst = hc
-            .iter()
-            .zip(&hg)
-            .filter(|(c, g)| c.2 == 0 && g.2 == 0)
-            .map(|(c, g)| (c.0 - g.0).abs().max((c.1 - g.1).abs()) / peak)
-            .fold(0.0, f64::max);
-        let compared = hc.iter().zip(&hg).filter(|(c, g)| c.2 == 0 && g.2 == 0).count();
+        let run = lf_spt(&agg(effects.size_cv()), effects, config, 5);
+        let (hc, _) = plate_history(&mut CpuBackend::new(Some(1)).unwrap(), &run, 30, 100);
+        let (hg, _) = plate_history(&mut gpu, &run, 30, 100);
+        let (worst, peak, compared) = worst_before_first_break(&hc, &hg);
         println!(
             "{name}: peak {peak:.4e} N, worst {worst:.2e} over {compared} samples before the first break"
         );

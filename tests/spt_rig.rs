@@ -3,10 +3,9 @@
 //! the breakage force by less than 5 %. CI-sized: D = 1 mm (≈ 40 primaries).
 
 use dembpm_solver::agglomerate::{generate_lf, LfParams};
-use dembpm_solver::cpu::CpuBackend;
-use dembpm_solver::rig::paper::{PaperModel, PaperParameters};
-use dembpm_solver::rig::spt::{run_batch, SptConfig, SptResult, SptRun};
-use dembpm_solver::scene::Scene;
+use dembpm_solver::effects::Effects;
+use dembpm_solver::rig::spt::{SptConfig, SptResult, SptRun};
+use dembpm_tests::spt::{finish_on_cpu, lf_spt};
 
 fn run(speeds: &[f64]) -> Vec<SptResult> {
     let agg = generate_lf(&LfParams {
@@ -14,24 +13,18 @@ fn run(speeds: &[f64]) -> Vec<SptResult> {
         ..Default::default()
     })
     .unwrap();
-    let cpu = CpuBackend::new(None).unwrap();
     let mut runs: Vec<SptRun> = speeds
         .iter()
         .map(|&speed| {
-            let (scene, materials, steel) = PaperParameters::of(PaperModel::Lf228).scene(1).unwrap();
             let config = SptConfig {
                 speed,
                 max_displacement: 0.2e-3,
                 ..Default::default()
             };
-            SptRun::new(scene, &agg, &materials, steel, config).unwrap()
+            lf_spt(&agg, Effects::default(), config, 1)
         })
         .collect();
-    let mut advance =
-        |scenes: &mut [Scene], steps: u64| scenes.iter_mut().map(|s| cpu.advance(s, steps)).collect();
-    for status in run_batch(&mut runs, &mut advance, &mut |_, _| {}) {
-        status.unwrap();
-    }
+    finish_on_cpu(&mut runs);
     runs.iter().map(SptRun::result).collect()
 }
 

@@ -1,0 +1,63 @@
+//! Single-particle tests on the paper's LF parameters (solver/src/rig/paper.rs), shared by the rig,
+//! effect and backend tests: building one, running runs to their end on the CPU, and the plate
+//! forces of a run sampled on any backend.
+
+use dembpm_solver::agglomerate::Agglomerate;
+use dembpm_solver::backend::Backend;
+use dembpm_solver::cpu::CpuBackend;
+use dembpm_solver::effects::Effects;
+use dembpm_solver::rig::paper::{PaperModel, PaperParameters};
+use dembpm_solver::rig::spt::{run_batch, SptConfig, SptRun};
+use dembpm_solver::scene::{BreakRecord, Scene};
+
+/// An SPT of `agg` in the paper's LF scene (seeded `scene_seed`) with `effects` switched on.
+pub fn lf_spt(agg: &Agglomerate, effects: Effects, config: SptConfig, scene_seed: u64) -> SptRun {
+    let (mut scene, materials, steel) = PaperParameters::of(PaperModel::Lf228)
+        .scene(scene_seed)
+        .expect("paper scene");
+    scene.effects = effects;
+    SptRun::new(scene, agg, &materials, steel, config).expect("SPT scene")
+}
+
+/// Runs every run to its end on the CPU, as one batch; a failed run fails the test.
+pub fn finish_on_cpu(runs: &mut [SptRun]) {
+    let cpu = CpuBackend::new(None).unwrap();
+    let mut advance =
+        |scenes: &mut [Scene], steps: u64| scenes.iter_mut().map(|s| cpu.advance(s, steps)).collect();
+    for status in run_batch(runs, &mut advance, &mut |_, _| {}) {
+        status.expect("the run finishes");
+    }
+}
+
+/// (upper plate force, lower plate force, breaks so far) after each of `samples` advances of
+/// `every` steps of a copy of the run's scene on `backend`, and the breaks at the end.
+pub type PlateHistory = (Vec<(f64, f64, usize)>, Vec<BreakRecord>);
+
+pub fn plate_history(backend: &mut dyn Backend, run: &SptRun, samples: usize, every: u64) -> PlateHistory {
+    let (top, bottom) = (run.top.index(), run.bottom.index());
+    let mut s = run.scene.clone();
+    let h = (0..samples)
+        .map(|_| {
+            backend.advance(&mut s, every).expect("advances");
+            let w = &s.walls;
+            (
+                w[top].normal_force(),
+                w[bottom].normal_force(),
+                s.bonds.breaks.len(),
+            )
+        })
+        .collect();
+    (h, s.bonds.breaks)
+}
+
+/// The largest plate-force difference between two histories while neither had a break, as a
+/// fraction of the peak force of `a`; with the peak and the number of samples compared.
+pub fn worst_before_first_break(a: &[(f64, f64, usize)], b: &[(f64, f64, usize)]) -> (f64, f64, usize) {
+    let peak = a.iter().map(|x| x.0.max(x.1)).fold(0.0, f64::max);
+    let intact: Vec<_> = a.iter().zip(b).filter(|(x, y)| x.2 == 0 && y.2 == 0).collect();
+    let worst = intact
+        .iter()
+        .map(|(x, y)| (x.0 - y.0).abs().max((x.1 - y.1).abs()) / peak)
+        .fold(0.0, f64::max);
+    (worst, peak, intact.len())
+}
