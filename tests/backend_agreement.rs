@@ -239,7 +239,7 @@ fn agglomerate_compression_agrees_until_the_first_breaks() {
     use dembpm_solver::agglomerate::{generate_lf, LfParams};
     use dembpm_solver::effects::Effects;
     use dembpm_solver::rig::spt::SptConfig;
-    use dembpm_tests::spt::{lf_spt, plate_history, worst_before_first_break};
+    use dembpm_tests::spt::{assert_same_first_breaks, lf_spt, plate_history, worst_before_first_break};
     let Some(mut gpu) = gpu_support::gpu_backend("agglomerate agreement") else {
         return;
     };
@@ -282,8 +282,7 @@ fn agglomerate_compression_agrees_until_the_first_breaks() {
         bc.len(),
         bg.len()
     );
-    let first = bc.len().min(bg.len()).min(5);
-    for k in 0..first {
+    for k in 0..bc.len().min(bg.len()).min(5) {
         println!(
             "break {k}: CPU bond {} step {} {:?} | GPU bond {} step {} {:?}",
             bc[k].bond, bc[k].step, bc[k].mode, bg[k].bond, bg[k].step, bg[k].mode
@@ -293,14 +292,7 @@ fn agglomerate_compression_agrees_until_the_first_breaks() {
         peak > 0.0 && worst < 1e-3,
         "forces differ by {worst:e} of the peak"
     );
-    assert!(first >= 1, "bonds broke within the run");
-    for k in 0..first {
-        assert_eq!(
-            (bc[k].bond, bc[k].step, bc[k].mode),
-            (bg[k].bond, bg[k].step, bg[k].mode),
-            "break {k}"
-        );
-    }
+    assert_same_first_breaks(&bc, &bg);
 }
 
 /// Scenes of a batch share the device but never interact: two copies of the box scene on top of

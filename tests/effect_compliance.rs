@@ -21,6 +21,7 @@ use dembpm_solver::rig::spt::{plate_mass, run_batch, SptConfig, SptResult, SptRu
 use dembpm_solver::scene::{Interaction, Material, Scene, WallShape};
 use dembpm_solver::DVec3;
 use dembpm_tests::hertz::{rel_err, Hertz};
+use dembpm_tests::spt::{assert_same_first_breaks, history};
 
 const R: f64 = 1.0e-3;
 /// Gap between the sphere and the upper plate at the start.
@@ -246,19 +247,21 @@ fn compliant_compression_agrees_between_cpu_and_gpu() {
     let run = SptRun::new(base, &agg, &materials, steel, config).unwrap();
     let top = run.top.index();
     let (sample, samples) = (100, 30);
-    let history = |backend: &mut dyn Backend| {
-        let mut s = run.scene.clone();
-        let mut h = Vec::new();
-        for _ in 0..samples {
-            backend.advance(&mut s, sample).expect("advances");
-            let w = &s.walls[top];
-            let lag = w.crosshead_travel() - w.displacement.dot(-DVec3::Z);
-            h.push((w.normal_force(), lag, s.bonds.breaks.len()));
-        }
-        (h, s.bonds.breaks)
+    let lag_of = |s: &Scene| {
+        let w = &s.walls[top];
+        (
+            w.normal_force(),
+            w.crosshead_travel() - w.displacement.dot(-DVec3::Z),
+        )
     };
-    let (hc, bc) = history(&mut CpuBackend::new(Some(1)).unwrap());
-    let (hg, bg) = history(&mut gpu);
+    let (hc, bc) = history(
+        &mut CpuBackend::new(Some(1)).unwrap(),
+        &run,
+        samples,
+        sample,
+        lag_of,
+    );
+    let (hg, bg) = history(&mut gpu, &run, samples, sample, lag_of);
     let peak = hc.iter().map(|x| x.0).fold(0.0, f64::max);
     let lag_peak = hc.iter().map(|x| x.1).fold(0.0, f64::max);
     let (mut worst_f, mut worst_lag): (f64, f64) = (0.0, 0.0);
@@ -282,13 +285,5 @@ fn compliant_compression_agrees_between_cpu_and_gpu() {
     assert!(peak > 0.0 && lag_peak > 0.0);
     assert!(worst_f < 1e-3, "forces differ by {worst_f:e} of the peak");
     assert!(worst_lag < 1e-3, "lags differ by {worst_lag:e} of the largest");
-    let first = bc.len().min(bg.len()).min(5);
-    assert!(first >= 1, "bonds broke within the run");
-    for k in 0..first {
-        assert_eq!(
-            (bc[k].bond, bc[k].step, bc[k].mode),
-            (bg[k].bond, bg[k].step, bg[k].mode),
-            "break {k}"
-        );
-    }
+    assert_same_first_breaks(&bc, &bg);
 }

@@ -29,25 +29,48 @@ pub fn finish_on_cpu(runs: &mut [SptRun]) {
     }
 }
 
-/// (upper plate force, lower plate force, breaks so far) after each of `samples` advances of
+/// Two numbers read from the scene and the breaks so far after each of `samples` advances of
 /// `every` steps of a copy of the run's scene on `backend`, and the breaks at the end.
-pub type PlateHistory = (Vec<(f64, f64, usize)>, Vec<BreakRecord>);
+pub type History = (Vec<(f64, f64, usize)>, Vec<BreakRecord>);
 
-pub fn plate_history(backend: &mut dyn Backend, run: &SptRun, samples: usize, every: u64) -> PlateHistory {
-    let (top, bottom) = (run.top.index(), run.bottom.index());
+pub fn history(
+    backend: &mut dyn Backend,
+    run: &SptRun,
+    samples: usize,
+    every: u64,
+    read: impl Fn(&Scene) -> (f64, f64),
+) -> History {
     let mut s = run.scene.clone();
     let h = (0..samples)
         .map(|_| {
             backend.advance(&mut s, every).expect("advances");
-            let w = &s.walls;
-            (
-                w[top].normal_force(),
-                w[bottom].normal_force(),
-                s.bonds.breaks.len(),
-            )
+            let (a, b) = read(&s);
+            (a, b, s.bonds.breaks.len())
         })
         .collect();
     (h, s.bonds.breaks)
+}
+
+/// [`history`] of the upper and lower plate forces.
+pub fn plate_history(backend: &mut dyn Backend, run: &SptRun, samples: usize, every: u64) -> History {
+    let (top, bottom) = (run.top.index(), run.bottom.index());
+    history(backend, run, samples, every, |s| {
+        (s.walls[top].normal_force(), s.walls[bottom].normal_force())
+    })
+}
+
+/// The first breaks (up to five) are the same bonds at the same steps in the same modes; at least
+/// one bond broke.
+pub fn assert_same_first_breaks(a: &[BreakRecord], b: &[BreakRecord]) {
+    let first = a.len().min(b.len()).min(5);
+    assert!(first >= 1, "bonds broke within the run");
+    for k in 0..first {
+        assert_eq!(
+            (a[k].bond, a[k].step, a[k].mode),
+            (b[k].bond, b[k].step, b[k].mode),
+            "break {k}"
+        );
+    }
 }
 
 /// The largest plate-force difference between two histories while neither had a break, as a
