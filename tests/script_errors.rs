@@ -78,6 +78,12 @@ catalogue! {
     missing_effect_parameter:
         "let s = scene(#{ effects: #{ coating: #{ thickness: 0.2 } } });", []
         => ["missing key `stiffening`"] at 3;
+    compliance_in_the_mpt:
+        "let bm = bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6, shear_strength: 1.0e6 });\n\
+         let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: glass, bond: bm });\n\
+         run_mpt(#{ agglomerate: agg, wall_material: steel, count: 2, cylinder_diameter: 5.0 * mm,\n\
+           contact: #{ restitution: 0.5, sliding_friction: 0.5 }, effects: #{ compliance: #{ stiffness: 1.0e5 } } });", []
+        => ["compliance", "SPT plate only"] at 5;
     weakening_out_of_range:
         "bond_model(\"microcracking\", #{ youngs: 1.0e9, poisson: 0.3, yield_stress: 1.0e6,\n  weakening: 1.5, breakage_strain: 0.003 });", []
         => ["`weakening`", "1.5"] at 3;

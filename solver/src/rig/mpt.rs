@@ -201,6 +201,15 @@ impl MptRun {
             base.options.gravity = DVec3::new(0.0, 0.0, -9.81);
         }
         // Effects first: bond damping enters the time-step advisor.
+        if base.effects.compliance.is_some() {
+            // No machine spring on the punch yet: ignoring the effect would silently run
+            // another model than the one asked for.
+            return Err(SolverError::invalid(
+                "effects",
+                "compliance",
+                "the compliance effect acts on the SPT plate only; the MPT rig does not model it",
+            ));
+        }
         Effects::apply(&mut base)?;
         base.options.dt = Some(config.dt_safety * timestep::advise(&base).critical);
         Ok(MptBed {
