@@ -37,6 +37,14 @@ fn small_settings(name: &str) -> Option<&'static [&'static str]> {
             "iterations=2",
             "max_evaluations=10",
         ]),
+        "make_hidden_data.rhai" => Some(&[
+            "diameter=0.8",
+            "max_displacement=0.05",
+            "replicates=1",
+            "speeds=0.5,1.0",
+            "effect=plasticity",
+            "seed=3",
+        ]),
         "sensitivity.rhai" => Some(&[
             "diameter=0.8",
             "max_displacement=0.05",
@@ -174,6 +182,33 @@ fn mpt_script_runs_small_and_writes_its_outputs() {
     let m = manifest(&out);
     assert!(m["extra"]["bed_height"].as_f64().unwrap() > 0.0);
     assert_eq!(m["extra"]["particles"], 60, "three agglomerates of 20 primaries");
+}
+
+#[test]
+fn make_hidden_data_script_keeps_the_truth_outside_the_data() {
+    let dir = scratch("make_hidden_data");
+    let run = run_small("make_hidden_data.rhai", &dir);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let out = dir.join("out");
+    let mut data: Vec<String> = std::fs::read_dir(out.join("data"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    data.sort();
+    assert_eq!(
+        data,
+        ["index.csv", "spt_1.csv", "spt_2.csv"],
+        "one replicate at two speeds"
+    );
+    let index = std::fs::read_to_string(out.join("data/index.csv")).unwrap();
+    assert!(
+        index.ends_with("spt_1.csv,spt,lf,0.8,0.25,0.5\nspt_2.csv,spt,lf,0.8,0.25,1\n"),
+        "{index}"
+    );
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("truth.json")).unwrap()).unwrap();
+    assert_eq!(truth["effect"], "plasticity");
+    assert_eq!(truth["agglomerate_seeds"].as_array().unwrap().len(), 2);
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! Files and draws for long studies that must survive an interruption: `read_json`, `write_json`,
-//! `file_exists`, `remove_file`, `csv_appender(path, columns)` with `.rows` and `.add_row(row)`,
-//! `write_csv(path, columns, rows)` and `counter_uniform(seed, a, b, c, d)`.
+//! `file_exists`, `remove_file`, `create_dir`, `csv_appender(path, columns)` with `.rows` and `.add_row(row)`,
+//! `write_csv(path, columns, rows)`, `read_csv(path)` and `counter_uniform(seed, a, b, c, d)`.
 //!
 //! A sweep or a swarm resumes from what these leave on disk, so they are written for exactness:
 //! numbers go to text in their shortest round-trip form and come back bit for bit, a checkpoint is
@@ -14,7 +14,7 @@ use dembpm_solver::model::counter_rng::philox4x32;
 use dembpm_solver::output::csv::CsvAppender;
 use dembpm_solver::output::format_f64;
 use rhai::plugin::*;
-use rhai::{Array, INT};
+use rhai::{Array, Map, INT};
 use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
 
@@ -145,6 +145,12 @@ pub mod functions {
         Path::new(path).is_file()
     }
 
+    /// Creates a folder and any missing parents; one that exists already is fine.
+    #[rhai_fn(return_raw)]
+    pub fn create_dir(path: &str) -> ScriptResult<()> {
+        std::fs::create_dir_all(path).map_err(|e| script_error(format!("create_dir: {path}: {e}")))
+    }
+
     /// Removes a file; `true` if there was one.
     #[rhai_fn(return_raw)]
     pub fn remove_file(path: &str) -> ScriptResult<bool> {
@@ -231,6 +237,48 @@ pub mod functions {
             .map_err(|e| script_error(format!("write_csv: {path}: {e}")))?;
         RunContext::of(&ctx).wrote(Path::new(path));
         Ok(())
+    }
+
+    /// A whole CSV table as text: `#{ columns, rows }`, each row an array of its fields (trimmed,
+    /// unquoted: the format `write_csv` writes), so a script can check and convert each value and
+    /// name the row it came from. Row k (from 0) is line k + 2 of the file: a blank line inside
+    /// the table is a row of the wrong width, not skipped.
+    #[rhai_fn(return_raw)]
+    pub fn read_csv(path: &str) -> ScriptResult<Map> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| script_error(format!("read_csv: {path}: {e}")))?;
+        let fields = |line: &str| -> Vec<String> { line.split(',').map(|f| f.trim().to_string()).collect() };
+        let mut lines = text.trim_end().lines();
+        let header = fields(lines.next().unwrap_or("").trim_start_matches('\u{feff}'));
+        if header.iter().all(String::is_empty) {
+            return Err(script_error(format!("read_csv: {path}: no header line")));
+        }
+        if let Some(k) = (1..header.len()).find(|&k| header[..k].contains(&header[k])) {
+            return Err(script_error(format!(
+                "read_csv: {path}: column {:?} appears twice in the header",
+                header[k]
+            )));
+        }
+        let mut rows = Array::new();
+        for (k, line) in lines.enumerate() {
+            let row = fields(line);
+            if row.len() != header.len() {
+                return Err(script_error(format!(
+                    "read_csv: {path}:{}: {} fields for the {} columns of the header",
+                    k + 2,
+                    row.len(),
+                    header.len()
+                )));
+            }
+            rows.push(Dynamic::from_array(row.into_iter().map(Dynamic::from).collect()));
+        }
+        let mut table = Map::new();
+        table.insert(
+            "columns".into(),
+            Dynamic::from_array(header.into_iter().map(Dynamic::from).collect()),
+        );
+        table.insert("rows".into(), Dynamic::from_array(rows));
+        Ok(table)
     }
 
     /// U uniform in the open interval (0, 1), a pure function of (seed, a, b, c, d): e.g. (seed,

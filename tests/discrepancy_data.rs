@@ -1,0 +1,323 @@
+//! Data with a hidden effect (stdlib/discrepancy.rhai): the generator writes only what a
+//! laboratory would (an index and force–displacement curves), reproducibly from its seed, with the
+//! hidden effect really applied; the reader round-trips such a folder and refuses bad input with a
+//! message naming the cause.
+//!
+//! Test size: agglomerates of 0.8 mm (about 20 primaries), 0.08 mm of plate travel, fast plates.
+
+mod cli;
+
+use cli::{scratch, script, Output};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+const EFFECTS: [&str; 8] = [
+    "compliance",
+    "rolling",
+    "plasticity",
+    "viscosity",
+    "coating",
+    "adhesion",
+    "size_spread",
+    "wall_friction",
+];
+
+/// Runs discrepancy::make_data into `dir/folder` with a small test, 2 replicates at 2 speeds, and
+/// writes the truth to `dir/folder.truth.json`.
+fn make(dir: &Path, folder: &str, effect: &str, seed: u32) -> serde_json::Value {
+    let source = format!(
+        r#"import "discrepancy" as d;
+        let truth = d::make_data("{folder}", #{{ effect: "{effect}", seed: {seed}, replicates: 2,
+            speeds: [0.5, 1.0], diameter: 0.8 * mm, max_displacement: 0.08 * mm, sample_spacing: 2.0 * um }});
+        write_json("{folder}.truth.json", truth);"#
+    );
+    let run = script(dir, &format!("make_{folder}.rhai"), &source, &[]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let text = std::fs::read_to_string(dir.join(format!("{folder}.truth.json"))).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Every file of a folder: name → content.
+fn files(dir: &Path) -> BTreeMap<String, String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            let name = e.file_name().to_string_lossy().into_owned();
+            (name, std::fs::read_to_string(e.path()).unwrap())
+        })
+        .collect()
+}
+
+/// The force column of a curve file.
+fn forces(text: &str) -> Vec<f64> {
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn the_generator_writes_only_the_index_and_the_curves_reproducibly() {
+    let dir = scratch("hidden-data");
+    let truth = make(&dir, "data", "plasticity", 3);
+    let written = files(&dir.join("data"));
+    let index = &written["index.csv"];
+    let mut lines = index.lines();
+    assert_eq!(
+        lines.next(),
+        Some("file,test,model,diameter_mm,primary_diameter_mm,speed_m_s")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4, "2 replicates × 2 speeds:\n{index}");
+    let mut names: Vec<&str> = rows.iter().map(|r| r[0]).collect();
+    names.push("index.csv");
+    names.sort();
+    assert_eq!(
+        written.keys().map(String::as_str).collect::<Vec<_>>(),
+        names,
+        "nothing but the index and the curves it names"
+    );
+    for r in &rows {
+        assert_eq!(&r[1..5], &["spt", "lf", "0.8", "0.25"], "{r:?}");
+        let curve = &written[r[0]];
+        assert!(curve.starts_with("displacement_m,force_N\n"), "{}", r[0]);
+        assert!(
+            curve.lines().count() > 30,
+            "{}: sampled every 2 µm over 0.08 mm",
+            r[0]
+        );
+    }
+    assert_eq!(
+        rows.iter().map(|r| r[5]).collect::<Vec<_>>(),
+        ["0.5", "0.5", "1", "1"]
+    );
+    // The four curves are four specimens: different agglomerates.
+    let seeds = truth["agglomerate_seeds"].as_array().unwrap();
+    for (a, sa) in seeds.iter().enumerate() {
+        assert!(seeds[a + 1..].iter().all(|sb| sb != sa), "{seeds:?}");
+    }
+    for (name, text) in &written {
+        let lower = text.to_lowercase();
+        for word in EFFECTS.iter().chain(&["effect", "fraction", "truth"]) {
+            assert!(!lower.contains(word), "{name} names {word:?}");
+        }
+    }
+    assert_eq!(truth["effect"], "plasticity");
+    let fraction = truth["effect_parameters"]["fraction"].as_f64().unwrap();
+    assert!((0.1..=0.3).contains(&fraction), "{fraction}");
+
+    make(&dir, "again", "plasticity", 3);
+    assert_eq!(
+        files(&dir.join("again")),
+        written,
+        "the same seed gives the same bytes"
+    );
+    make(&dir, "other", "plasticity", 4);
+    let other = files(&dir.join("other"));
+    assert_eq!(other["index.csv"], written["index.csv"]);
+    for r in &rows {
+        assert_ne!(other[r[0]], written[r[0]], "another seed, another {}", r[0]);
+    }
+}
+
+#[test]
+fn the_hidden_effect_is_applied_with_the_same_draws() {
+    let dir = scratch("hidden-effect");
+    let none = make(&dir, "none", "none", 5);
+    let with = make(&dir, "coated", "coating", 5);
+    for key in ["youngs", "breakage_strain", "agglomerate_seeds"] {
+        assert_eq!(
+            none[key], with[key],
+            "{key}: the draws do not depend on the effect"
+        );
+    }
+    assert_eq!(none["effect_parameters"], serde_json::json!({}));
+    let (a, b) = (files(&dir.join("none")), files(&dir.join("coated")));
+    assert_eq!(a["index.csv"], b["index.csv"]);
+    // Same noise draws on both: the whole difference is the effect. A stiffer shell raises the
+    // force: on average over each curve by more than five times the noise (0.02 N); without the
+    // effect applied the difference would be exactly zero.
+    for name in a.keys().filter(|n| *n != "index.csv") {
+        let (fa, fb) = (forces(&a[name]), forces(&b[name]));
+        let n = fa.len().min(fb.len());
+        let mean_rise = (0..n).map(|i| fb[i] - fa[i]).sum::<f64>() / n as f64;
+        assert!(mean_rise > 0.1, "{name}: mean force rise {mean_rise} N");
+    }
+}
+
+/// discrepancy::read_data on `folder`, printing one line per curve and the notes.
+fn read(dir: &Path, folder: &str) -> Output {
+    let source = format!(
+        r#"import "discrepancy" as d;
+        let data = d::read_data("{folder}");
+        for c in data.curves {{
+            let s = 0.0;
+            for y in c.curve.y {{ s += y; }}
+            print(`${{c.file}} ${{c.test}} ${{c.model}} ${{c.diameter}} ${{c.primary_diameter}} ${{c.speed}} ${{c.curve.len}} ${{s}} ${{c.group}} ${{c.replicates}}`);
+        }}
+        for n in data.notes {{ print(`note: ${{n}}`); }}"#
+    );
+    script(dir, "read.rhai", &source, &[])
+}
+
+#[test]
+fn read_data_round_trips_a_generated_folder() {
+    let dir = scratch("hidden-read");
+    make(&dir, "data", "viscosity", 2);
+    let run = read(&dir, "data");
+    assert_eq!(run.code, 0, "{}", run.all());
+    let written = files(&dir.join("data"));
+    let lines: Vec<&str> = run.stdout.lines().collect();
+    assert_eq!(lines.len(), 4, "{}", run.stdout);
+    for (k, line) in lines.iter().enumerate() {
+        let f: Vec<&str> = line.split(' ').collect();
+        let y = forces(&written[f[0]]);
+        assert_eq!(f[0], format!("spt_{}.csv", k + 1));
+        assert_eq!(&f[1..3], &["spt", "lf"]);
+        assert!((f[3].parse::<f64>().unwrap() - 0.8e-3).abs() < 1e-15, "{line}");
+        assert!((f[4].parse::<f64>().unwrap() - 0.25e-3).abs() < 1e-15, "{line}");
+        assert_eq!(f[5].parse::<f64>().unwrap(), if k < 2 { 0.5 } else { 1.0 });
+        assert_eq!(f[6].parse::<usize>().unwrap(), y.len());
+        let sum = y.iter().sum::<f64>();
+        assert!(
+            (f[7].parse::<f64>().unwrap() - sum).abs() <= 1e-12 * sum.abs(),
+            "{line}"
+        );
+        assert_eq!(&f[8..], &[if k < 2 { "0" } else { "1" }, "2"], "{line}");
+    }
+}
+
+/// A valid folder of two curves at one speed, then `change` applied to its files.
+fn folder_with(dir: &Path, change: impl Fn(&mut BTreeMap<String, String>)) {
+    let mut f = BTreeMap::new();
+    f.insert(
+        "index.csv".to_string(),
+        "file,test,model,diameter_mm,primary_diameter_mm,speed_m_s\n\
+         a.csv,spt,lf,0.8,0.25,0.5\nb.csv,spt,lf,0.8,0.25,0.5\n"
+            .to_string(),
+    );
+    let curve = "displacement_m,force_N\n0,0\n1e-6,0.1\n2e-6,0.3\n3e-6,0.2\n";
+    f.insert("a.csv".to_string(), curve.to_string());
+    f.insert("b.csv".to_string(), curve.to_string());
+    change(&mut f);
+    let _ = std::fs::remove_dir_all(dir.join("bad"));
+    std::fs::create_dir_all(dir.join("bad")).unwrap();
+    for (name, text) in f {
+        std::fs::write(dir.join("bad").join(name), text).unwrap();
+    }
+}
+
+#[test]
+fn read_data_names_the_cause_of_each_bad_input() {
+    let dir = scratch("hidden-bad");
+    folder_with(&dir, |_| {});
+    let good = read(&dir, "bad");
+    assert_eq!(good.code, 0, "{}", good.all());
+    assert!(!good.stdout.contains("note:"), "two replicates: {}", good.stdout);
+
+    type Change = Box<dyn Fn(&mut BTreeMap<String, String>)>;
+    let replace = |file: &'static str, from: &'static str, to: &'static str| -> Change {
+        Box::new(move |f| {
+            let text = f[file].replacen(from, to, 1);
+            assert_ne!(text, f[file], "{from} in {file}");
+            f.insert(file.to_string(), text);
+        })
+    };
+    let cases: Vec<(&str, Change, &str)> = vec![
+        (
+            "no index",
+            Box::new(|f| {
+                f.remove("index.csv");
+            }),
+            "no index.csv",
+        ),
+        (
+            "missing column",
+            replace("index.csv", ",speed_m_s", ",speed"),
+            "missing column \"speed_m_s\"",
+        ),
+        (
+            "non-monotonic",
+            replace("b.csv", "2e-6,0.3", "0.5e-6,0.3"),
+            "b.csv: displacement decreases at data line 3",
+        ),
+        (
+            "NaN force",
+            replace("a.csv", "1e-6,0.1", "1e-6,NaN"),
+            "a.csv: point 1 = (0.000001, NaN) is not finite",
+        ),
+        (
+            "not a number",
+            replace("a.csv", "1e-6,0.1", "1e-6,x"),
+            "bad number \"x\" in column 2",
+        ),
+        (
+            "unknown test",
+            replace("index.csv", "b.csv,spt", "b.csv,mpt"),
+            "row 2, column test: unknown test \"mpt\"",
+        ),
+        (
+            "unknown model",
+            replace("index.csv", "spt,lf", "spt,xf"),
+            "row 1, column model: unknown model \"xf\"",
+        ),
+        (
+            "zero speed",
+            replace("index.csv", "0.25,0.5\nb", "0.25,0\nb"),
+            "row 1, column speed_m_s: 0 must be > 0",
+        ),
+        (
+            "negative speed",
+            replace("index.csv", "0.25,0.5\nb", "0.25,-0.5\nb"),
+            "row 1, column speed_m_s: -0.5 must be > 0",
+        ),
+        (
+            "speed not a number",
+            replace("index.csv", "0.25,0.5\nb", "0.25,fast\nb"),
+            "row 1, column speed_m_s: \"fast\" is not a finite number",
+        ),
+        (
+            "short row",
+            replace("index.csv", "b.csv,spt,lf,0.8,0.25,0.5", "b.csv,spt,lf,0.8,0.5"),
+            "index.csv:3: 5 fields for the 6 columns of the header",
+        ),
+        (
+            "missing curve",
+            Box::new(|f| {
+                f.remove("b.csv");
+            }),
+            "row 2, column file: no file",
+        ),
+    ];
+    for (what, change, expected) in cases {
+        folder_with(&dir, change);
+        let run = read(&dir, "bad");
+        assert_eq!(run.code, 1, "{what}: {}", run.all());
+        assert!(
+            run.stderr.contains(expected),
+            "{what}: expected {expected:?} in\n{}",
+            run.stderr
+        );
+    }
+
+    folder_with(
+        &dir,
+        replace(
+            "index.csv",
+            "b.csv,spt,lf,0.8,0.25,0.5",
+            "b.csv,spt,lf,0.8,0.25,1.0",
+        ),
+    );
+    let single = read(&dir, "bad");
+    assert_eq!(single.code, 0, "{}", single.all());
+    assert_eq!(single.stdout.matches("note:").count(), 2, "{}", single.stdout);
+    assert!(
+        single.stdout.contains("note: a.csv: the only curve")
+            && single
+                .stdout
+                .contains("the noise will come from the curve itself"),
+        "{}",
+        single.stdout
+    );
+}
