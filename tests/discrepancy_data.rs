@@ -7,20 +7,9 @@
 
 mod cli;
 
-use cli::{scratch, script, Output};
+use cli::{scratch, script, Output, EFFECT_NAMES};
 use std::collections::BTreeMap;
 use std::path::Path;
-
-const EFFECTS: [&str; 8] = [
-    "compliance",
-    "rolling",
-    "plasticity",
-    "viscosity",
-    "coating",
-    "adhesion",
-    "size_spread",
-    "wall_friction",
-];
 
 /// Runs discrepancy::make_data into `dir/folder` with a small test, 2 replicates at 2 speeds, and
 /// writes the truth to `dir/folder.truth.json`.
@@ -99,7 +88,7 @@ fn the_generator_writes_only_the_index_and_the_curves_reproducibly() {
     }
     for (name, text) in &written {
         let lower = text.to_lowercase();
-        for word in EFFECTS.iter().chain(&["effect", "fraction", "truth"]) {
+        for word in EFFECT_NAMES.iter().chain(&["effect", "fraction", "truth"]) {
             assert!(!lower.contains(word), "{name} names {word:?}");
         }
     }

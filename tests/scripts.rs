@@ -3,7 +3,7 @@
 
 mod cli;
 
-use cli::{dembpm, manifest, repo, scratch, script};
+use cli::{dembpm, manifest, repo, scratch, script, EFFECT_NAMES};
 use std::path::Path;
 
 /// Test-size settings of every script in scripts/: a new script must be added here.
@@ -377,16 +377,7 @@ fn rig_effects_change_the_run_and_are_recorded() {
     assert_eq!(sets[1]["rolling"]["friction"], 0.1, "the scene's effects stay on");
     let info = dembpm(&["info", "--effects"], &dir, "");
     assert_eq!(info.code, 0, "{}", info.all());
-    for name in [
-        "compliance",
-        "rolling",
-        "plasticity",
-        "viscosity",
-        "coating",
-        "adhesion",
-        "size_spread",
-        "wall_friction",
-    ] {
+    for name in EFFECT_NAMES {
         assert!(
             info.stdout.contains(&format!("  {name}: ")),
             "{name} missing:\n{}",

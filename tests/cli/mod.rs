@@ -13,6 +13,19 @@ use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 use std::time::SystemTime;
 
+/// The eight effects of the effect library, as discrepancy.md names them (the registry is checked
+/// against this list, not read from itself).
+pub const EFFECT_NAMES: [&str; 8] = [
+    "compliance",
+    "rolling",
+    "plasticity",
+    "viscosity",
+    "coating",
+    "adhesion",
+    "size_spread",
+    "wall_friction",
+];
+
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
