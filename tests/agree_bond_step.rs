@@ -127,9 +127,11 @@ fn bond_step_agrees() {
     for k in 0..RANDOM_CASES {
         let y = 1e6;
         let law = match k % 3 {
+            // Every other elastic bond is weak enough for the springs' stresses (up to 1.5 Y) to
+            // break it in shear, torsion or bending, not only by the strain in tension.
             0 => BondLaw::Elastic(ElasticLimits {
-                tensile_strength: 5e6,
-                shear_strength: 3e6,
+                tensile_strength: if k % 2 == 0 { 5e6 } else { 1.2e6 },
+                shear_strength: if k % 2 == 0 { 3e6 } else { 0.9e6 },
             }),
             1 => BondLaw::Elastoplastic(PlasticLimits {
                 yield_stress: y,
@@ -227,6 +229,7 @@ fn bond_step_agrees() {
         .collect();
     let out: Vec<StepOut> = probe::run(&gpu, STEP_PROBE, &input).expect("probe runs");
     let (mut worst, mut skipped, mut broken, mut cracked) = (0.0f64, 0, 0, 0);
+    let mut modes = std::collections::BTreeSet::new();
     for (k, (cs, got)) in cases.iter().zip(&out).enumerate() {
         let c = cs.b.constants();
         let run = |ends: &BondEnds| bond_step(&cs.model, &c, cs.id, ends, &cs.state, cs.m.dt, cs.seed);
@@ -254,6 +257,7 @@ fn bond_step_agrees() {
         if let Some(f) = want.failure {
             assert_eq!(got.mode, mode_code(f.mode));
             broken += 1;
+            modes.insert(got.mode);
         }
         cracked += (want.cracks > 0) as usize;
         let loads = BondLoads::elastic(
@@ -289,4 +293,6 @@ fn bond_step_agrees() {
     }
     println!("bond_step: {} cases ({broken} breaking, {cracked} cracking), worst relative error {worst:.2e}, {skipped} near a threshold skipped", cases.len());
     assert!(skipped * 50 < cases.len() && broken > 0 && cracked > 0);
+    // Tension, shear, bending and torsion failures all pass through the whole step.
+    assert!(modes.len() >= 4, "failure modes seen: {modes:?}");
 }
