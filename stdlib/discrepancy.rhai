@@ -1,5 +1,5 @@
 // Finding what the model is missing (the discrepancy workflow): measured data with a hidden effect,
-// and reading a folder of measured curves.
+// reading a folder of measured curves, and locating where a simulation disagrees with them.
 //
 //   import "discrepancy" as d;
 //   let truth = d::make_data(dir, #{ effect: "plasticity", seed: 3 });
@@ -333,4 +333,132 @@ fn read_data(dir) {
         curves[k].replicates = counts[curves[k].group];
     }
     #{ curves: curves, notes: notes }
+}
+
+// --- Where the model and the measurement disagree ---
+
+// The residual of a group of replicate measurements against the simulation, where it is
+// systematic, and by how much (discrepancy.md, step 2). `measured`: the replicate curves of one
+// test; `simulated`: one simulated curve, or one per replicate; `n`: grid points. On a common grid
+// over [0, the shortest measured range]:
+// - residual r(x) = mean measured force − mean simulated force;
+// - noise σ(x): with several replicates their scatter, σ = sd / √m (the standard error of the
+//   mean); with one curve the high-frequency part of the residual, σ = sd(second differences) / √6
+//   (for white noise the second difference has variance 6σ²), the same at every point —
+//   approximate: interpolating a densely sampled curve onto the grid smooths its noise (0.040 N
+//   measured for 0.05 N on 401 samples and 200 grid points, tests/discrepancy_data.rs);
+// - regimes, from the mean measured curve with peak F_p at x_p: initial loading (F < 0.25 F_p
+//   before x_p), pre-peak (0.25–0.9 F_p before x_p), peak (from 0.9 F_p before x_p until the force
+//   first falls below 0.85 F_p, or the end), post-break (after that drop; absent without a drop);
+// - per regime: `rms` [N], `mean` [N], `z` = mean / rms(σ) — the mean residual against the
+//   noise, σ taken fully correlated along x, which specimen scatter is, so z is conservative —,
+//   `runs` and `runs_z`, the number of runs of one sign and its Wald–Wolfowitz z-score (negative:
+//   fewer sign changes than noise gives), and `systematic` = |z| > 2 and runs_z < −2.
+// Returns `#{ grid, residual, noise, noise_from, regimes: [#{ name, from, to, points, rms, mean,
+// z, runs, runs_z, systematic }], total_rms }`.
+fn locate(measured, simulated, n) {
+    if measured.len() == 0 {
+        throw "discrepancy::locate: no measured curve";
+    }
+    if n < 8 {
+        throw `discrepancy::locate: ${n} grid points; at least 8`;
+    }
+    let sims = if type_of(simulated) == "array" { simulated } else { [simulated] };
+    let x_end = measured[0].x[measured[0].len - 1];
+    for c in measured { x_end = min(x_end, c.x[c.len - 1]); }
+    let grid = linspace(0.0, x_end, n);
+    let m = measured.len();
+    let mean_of = |curves| {
+        let sum = [];
+        sum.pad(n, 0.0);
+        for c in curves {
+            let y = c.resample(grid).y;
+            for i in 0..n { sum[i] += y[i]; }
+        }
+        sum.map(|v| v / curves.len().to_float())
+    };
+    let f_meas = mean_of.call(measured);
+    let f_sim = mean_of.call(sims);
+    let r = [];
+    for i in 0..n { r.push(f_meas[i] - f_sim[i]); }
+    let noise = [];
+    let noise_from = "";
+    if m >= 2 {
+        noise_from = "replicates";
+        let ys = measured.map(|c| c.resample(grid).y);
+        for i in 0..n {
+            let ss = 0.0;
+            for y in ys { ss += (y[i] - f_meas[i]) ** 2; }
+            noise.push(sqrt(ss / (m - 1).to_float()) / sqrt(m.to_float()));
+        }
+    } else {
+        noise_from = "curve";
+        let ss = 0.0;
+        for i in 1..n - 1 { ss += (r[i + 1] - 2.0 * r[i] + r[i - 1]) ** 2; }
+        let sigma = sqrt(ss / (n - 2).to_float() / 6.0);
+        noise.pad(n, sigma);
+    }
+    #{ grid: grid, residual: r, noise: noise, noise_from: noise_from,
+       regimes: regimes_of(grid, f_meas, r, noise), total_rms: rms_of(r, 0, n) }
+}
+
+private fn rms_of(v, from, to) {
+    let ss = 0.0;
+    for i in from..to { ss += v[i] * v[i]; }
+    sqrt(ss / (to - from).to_float())
+}
+
+// Index ranges of the four regimes on the mean measured force `f` (see locate).
+private fn regimes_of(grid, f, r, noise) {
+    let n = f.len();
+    let k_peak = 0;
+    for i in 0..n { if f[i] > f[k_peak] { k_peak = i; } }
+    let f_peak = f[k_peak];
+    let first_above = |level| {
+        let k = 0;
+        while k < k_peak && f[k] < level * f_peak { k += 1; }
+        k
+    };
+    let a = first_above.call(0.25);
+    let b = first_above.call(0.9);
+    let c = k_peak;
+    while c < n && f[c] >= 0.85 * f_peak { c += 1; }
+    let spans = [["initial_loading", 0, a], ["pre_peak", a, b], ["peak", b, c], ["post_break", c, n]];
+    let out = [];
+    for s in spans {
+        let from = s[1];
+        let to = s[2];
+        if to - from < 2 { continue; }
+        let mean = 0.0;
+        for i in from..to { mean += r[i]; }
+        mean /= (to - from).to_float();
+        let sigma = rms_of(noise, from, to);
+        let z = if sigma > 0.0 { mean / sigma } else { 0.0 };
+        let stats = sign_runs(r, from, to);
+        out.push(#{ name: s[0], from: grid[from], to: grid[to - 1], points: to - from,
+                    rms: rms_of(r, from, to), mean: mean, z: z, runs: stats.runs,
+                    runs_z: stats.z, systematic: z.abs() > 2.0 && stats.z < -2.0 });
+    }
+    out
+}
+
+// Runs of one sign in r[from..to] (zeros skipped) and the Wald–Wolfowitz z-score of their number
+// against signs in random order: μ = 2 n₊ n₋ / N + 1, σ² = (μ − 1)(μ − 2) / (N − 1).
+private fn sign_runs(r, from, to) {
+    let signs = [];
+    for i in from..to { if r[i] != 0.0 { signs.push(r[i] > 0.0); } }
+    let total = signs.len();
+    if total < 2 { return #{ runs: total, z: 0.0 }; }
+    let runs = 1;
+    for i in 1..total { if signs[i] != signs[i - 1] { runs += 1; } }
+    let plus = signs.filter(|s| s).len().to_float();
+    let minus = total.to_float() - plus;
+    if plus == 0.0 || minus == 0.0 {
+        // One sign throughout: as few runs as there can be; the z-score of N points of one sign
+        // against a fair coin, −√N, says how unlikely that is for noise.
+        return #{ runs: runs, z: -sqrt(total.to_float()) };
+    }
+    let mu = 2.0 * plus * minus / total.to_float() + 1.0;
+    let variance = (mu - 1.0) * (mu - 2.0) / (total - 1).to_float();
+    #{ runs: runs, z: if variance > 0.0 { (runs.to_float() - mu) / sqrt(variance) } else { 0.0 } }
 }

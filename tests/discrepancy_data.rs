@@ -310,3 +310,58 @@ fn read_data_names_the_cause_of_each_bad_input() {
         single.stdout
     );
 }
+
+/// discrepancy::locate on synthetic curves with a known answer: three replicates of a loading
+/// curve with a peak and a drop, each with its own seeded noise of 0.05 N. A simulation 10 % low
+/// in the pre-peak regime only is found systematic there and nowhere else; the noise-free base
+/// curve is systematic nowhere; one replicate alone takes its noise from the curve, within 30 % of
+/// the injected 0.05 N.
+#[test]
+fn locate_finds_a_systematic_residual_only_where_it_was_put() {
+    let dir = scratch("locate");
+    let source = r#"
+        import "discrepancy" as d;
+        // F = 10 N (s^1.5) up to s = 1 (x = 0.3 mm), then a drop to 1 N.
+        let base = |x, low| {
+            let s = x / 0.3e-3;
+            if s <= 1.0 {
+                let f = 10.0 * s ** 1.5;
+                if low && f > 2.5 && f < 9.0 { 0.9 * f } else { f }
+            } else if s < 1.05 { 10.0 - 180.0 * (s - 1.0) } else { 1.0 }
+        };
+        let xs = linspace(0.0, 0.4e-3, 401);
+        let replicate = |k| {
+            let ys = [];
+            for i in 0..xs.len() {
+                // Box–Muller from two counter-based draws: σ = 0.05 N.
+                let u1 = counter_uniform(7, k, i, 0, 0);
+                let u2 = counter_uniform(7, k, i, 0, 1);
+                ys.push(base.call(xs[i], false) + 0.05 * sqrt(-2.0 * ln(u1)) * cos(2.0 * PI() * u2));
+            }
+            curve(xs, ys)
+        };
+        let measured = [replicate.call(0), replicate.call(1), replicate.call(2)];
+        let sim = |low| curve(xs, xs.map(|x| base.call(x, low)));
+        let show = |r| r.regimes.map(|g| `${g.name}:${g.systematic}:${g.z}:${g.runs_z}`);
+        let low = d::locate(measured, sim.call(true), 200);
+        let plain = d::locate(measured, sim.call(false), 200);
+        let one = d::locate([measured[0]], sim.call(false), 200);
+        print(`low ${show.call(low)}`);
+        print(`plain ${show.call(plain)}`);
+        print(`one ${one.noise_from} ${one.noise[0]}`);
+        let systematic = |r| r.regimes.filter(|g| g.systematic).map(|g| g.name);
+        if systematic.call(low) != ["pre_peak"] { throw `low: ${systematic.call(low)}`; }
+        if systematic.call(plain) != [] { throw `plain: ${systematic.call(plain)}`; }
+        if low.regimes.map(|g| g.name) != ["initial_loading", "pre_peak", "peak", "post_break"] {
+            throw `regimes ${low.regimes.map(|g| g.name)}`;
+        }
+        if one.noise_from != "curve" || (one.noise[0] - 0.05).abs() > 0.3 * 0.05 {
+            throw `noise from one curve ${one.noise[0]}`;
+        }
+        print("located");
+    "#;
+    let run = script(&dir, "locate.rhai", source, &[]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    println!("{}", run.stdout);
+    assert!(run.stdout.contains("located"), "{}", run.stdout);
+}
