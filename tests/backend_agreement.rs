@@ -239,7 +239,9 @@ fn agglomerate_compression_agrees_until_the_first_breaks() {
     use dembpm_solver::agglomerate::{generate_lf, LfParams};
     use dembpm_solver::effects::Effects;
     use dembpm_solver::rig::spt::SptConfig;
-    use dembpm_tests::spt::{assert_same_first_breaks, lf_spt, plate_history, worst_before_first_break};
+    use dembpm_tests::spt::{
+        assert_same_first_breaks, lf_spt, plate_history, print_histories, worst_before_first_break,
+    };
     let Some(mut gpu) = gpu_support::gpu_backend("agglomerate agreement") else {
         return;
     };
@@ -264,18 +266,7 @@ fn agglomerate_compression_agrees_until_the_first_breaks() {
     let (sample, samples) = (100, 30);
     let (hc, bc) = plate_history(&mut CpuBackend::new(Some(1)).unwrap(), &run, samples, sample);
     let (hg, bg) = plate_history(&mut gpu, &run, samples, sample);
-    for (k, (c, g)) in hc.iter().zip(&hg).enumerate() {
-        println!(
-            "step {:5}: top CPU {:.6e} GPU {:.6e} N, bottom CPU {:.6e} GPU {:.6e} N, breaks {} / {}",
-            (k + 1) * sample as usize,
-            c.0,
-            g.0,
-            c.1,
-            g.1,
-            c.2,
-            g.2
-        );
-    }
+    print_histories(["top [N]", "bottom [N]"], &hc, &hg, sample);
     let (worst, peak, _) = worst_before_first_break(&hc, &hg);
     println!(
         "peak force {peak:.4e} N; worst difference before the first break {worst:.2e}; breaks CPU {}, GPU {}",

@@ -21,7 +21,7 @@ use dembpm_solver::rig::spt::{plate_mass, run_batch, SptConfig, SptResult, SptRu
 use dembpm_solver::scene::{Interaction, Material, Scene, WallShape};
 use dembpm_solver::DVec3;
 use dembpm_tests::hertz::{rel_err, Hertz};
-use dembpm_tests::spt::{assert_same_first_breaks, history};
+use dembpm_tests::spt::{assert_same_first_breaks, history, print_histories};
 
 const R: f64 = 1.0e-3;
 /// Gap between the sphere and the upper plate at the start.
@@ -265,17 +265,8 @@ fn compliant_compression_agrees_between_cpu_and_gpu() {
     let peak = hc.iter().map(|x| x.0).fold(0.0, f64::max);
     let lag_peak = hc.iter().map(|x| x.1).fold(0.0, f64::max);
     let (mut worst_f, mut worst_lag): (f64, f64) = (0.0, 0.0);
-    for (k, (c, g)) in hc.iter().zip(&hg).enumerate() {
-        println!(
-            "step {:5}: force CPU {:.6e} GPU {:.6e} N, lag CPU {:.6e} GPU {:.6e} m, breaks {} / {}",
-            (k + 1) * sample as usize,
-            c.0,
-            g.0,
-            c.1,
-            g.1,
-            c.2,
-            g.2
-        );
+    print_histories(["force [N]", "lag [m]"], &hc, &hg, sample);
+    for (c, g) in hc.iter().zip(&hg) {
         if c.2 == 0 && g.2 == 0 {
             worst_f = worst_f.max((c.0 - g.0).abs() / peak);
             worst_lag = worst_lag.max((c.1 - g.1).abs() / lag_peak);

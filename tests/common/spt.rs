@@ -59,6 +59,25 @@ pub fn plate_history(backend: &mut dyn Backend, run: &SptRun, samples: usize, ev
     })
 }
 
+/// Prints two histories of [`history`] side by side, a line per sample: `names` label the two
+/// numbers read (with their units), `every` is the steps between samples.
+pub fn print_histories(names: [&str; 2], cpu: &[(f64, f64, usize)], gpu: &[(f64, f64, usize)], every: u64) {
+    for (k, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+        println!(
+            "step {:5}: {} CPU {:.6e} GPU {:.6e}, {} CPU {:.6e} GPU {:.6e}, breaks {} / {}",
+            (k + 1) as u64 * every,
+            names[0],
+            c.0,
+            g.0,
+            names[1],
+            c.1,
+            g.1,
+            c.2,
+            g.2
+        );
+    }
+}
+
 /// The first breaks (up to five) are the same bonds at the same steps in the same modes; at least
 /// one bond broke.
 pub fn assert_same_first_breaks(a: &[BreakRecord], b: &[BreakRecord]) {
