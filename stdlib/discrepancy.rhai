@@ -10,6 +10,9 @@
 
 import "lf" as lf;
 import "rigs" as rigs;
+import "refine" as refine;
+import "group_fit" as gf;
+import "curves" as curves;
 
 // --- Data with a hidden effect ---
 
@@ -69,7 +72,7 @@ private fn uniform(seed, what, k, j, i) {
 }
 
 // A value in [low, high] from u in (0, 1): uniform, or uniform in log for "log".
-private fn spread(range, u, what) {
+private fn drawn_in(range, u, what) {
     let lo = range[0].to_float();
     let hi = range[1].to_float();
     if !(lo > 0.0 && hi >= lo) {
@@ -135,7 +138,7 @@ private fn effect_parameters(o, youngs, breakage_strain) {
     let values = #{};
     for j in 0..keys.len() {
         let key = keys[j];
-        values[key] = spread(ranges[key], uniform(o.seed, 0, 3, j, 0), `${o.effect}.${key}`);
+        values[key] = drawn_in(ranges[key], uniform(o.seed, 0, 3, j, 0), `${o.effect}.${key}`);
     }
     if o.effect == "adhesion" {
         let p = lf::parameters();
@@ -169,8 +172,8 @@ fn make_data(dir, opts) {
     if dir == out_dir() || dir == out_dir() + "/" {
         throw `discrepancy::make_data: ${dir} is the run's output folder, whose manifest names the run's arguments; use a folder inside it`;
     }
-    let youngs = spread(o.youngs, uniform(o.seed, 0, 0, 0, 0), "youngs");
-    let breakage_strain = spread(o.breakage_strain, uniform(o.seed, 0, 1, 0, 0), "breakage_strain");
+    let youngs = drawn_in(o.youngs, uniform(o.seed, 0, 0, 0, 0), "youngs");
+    let breakage_strain = drawn_in(o.breakage_strain, uniform(o.seed, 0, 1, 0, 0), "breakage_strain");
     let hidden = effect_parameters(o, youngs, breakage_strain);
     let effects = #{};
     if o.effect != "none" {
@@ -461,4 +464,515 @@ private fn sign_runs(r, from, to) {
     let mu = 2.0 * plus * minus / total.to_float() + 1.0;
     let variance = (mu - 1.0) * (mu - 2.0) / (total - 1).to_float();
     #{ runs: runs, z: if variance > 0.0 { (runs.to_float() - mu) / sqrt(variance) } else { 0.0 } }
+}
+
+// --- Cases for tests and benchmarks ---
+
+// Three magnitudes of each effect (weak, medium, strong) as make_data ranges of one value each,
+// adhesion's force in units of the bond strength (as effect_ranges()).
+fn magnitudes() {
+    let one = |v| [v, v, "linear"];
+    #{
+        compliance: [#{ stiffness: one.call(1.0e6) }, #{ stiffness: one.call(3.0e5) }, #{ stiffness: one.call(1.0e5) }],
+        rolling: [#{ friction: one.call(0.1) }, #{ friction: one.call(0.3) }, #{ friction: one.call(1.0) }],
+        plasticity: [#{ fraction: one.call(0.3) }, #{ fraction: one.call(0.1) }, #{ fraction: one.call(0.03) }],
+        viscosity: [#{ damping: one.call(0.1) }, #{ damping: one.call(0.3) }, #{ damping: one.call(1.0) }],
+        coating: [#{ thickness: one.call(0.3), stiffening: one.call(2.0) },
+                  #{ thickness: one.call(0.4), stiffening: one.call(3.0) },
+                  #{ thickness: one.call(0.45), stiffening: one.call(5.0) }],
+        adhesion: [#{ force: one.call(1.0) }, #{ force: one.call(3.0) }, #{ force: one.call(10.0) }],
+        size_spread: [#{ cv: one.call(0.05) }, #{ cv: one.call(0.1) }, #{ cv: one.call(0.2) }],
+        wall_friction: [#{ friction: one.call(0.4) }, #{ friction: one.call(0.2) }, #{ friction: one.call(0.01) }]
+    }
+}
+
+// A small case, cheap enough for tests on two cores: `data`, options of make_data (0.8 mm
+// agglomerates of 0.2 mm primaries, 0.2 mm of travel, fast plates, four replicates per speed), and
+// `workflow`, options of run() (three specimens per group, short fits). About 800 simulations of
+// some 0.3 CPU-seconds each, two minutes on two cores.
+fn small_case() {
+    #{
+        data: #{ diameter: 0.8e-3, primary_diameter: 0.2e-3, max_displacement: 0.2e-3,
+                 speeds: [0.8, 3.2], replicates: 4, sample_spacing: 2.0e-6 },
+        workflow: #{ specimens: 3, particles: 6, iterations: 3, base_evaluations: 24, scan: 2,
+                     effect_evaluations: 14 }
+    }
+}
+
+// --- The workflow: calibrate, locate, try each effect, decide, show ---
+
+// The defaults of run(). `specimens`: simulated agglomerates per group (their mean stands for the
+// measured mean); `points`: grid points per group; `bounds`: the base model's free parameters
+// (discrepancy.md: LF Young's modulus 100–3000 MPa, breakage strain 0.001–0.02); the base fit, a
+// swarm of `particles` × `iterations` then Nelder–Mead, within `base_evaluations`; each effect's
+// fit, `scan` values of its parameters at three moduli about the base optimum then Nelder–Mead
+// over all its coordinates, within `effect_evaluations`; `effects` tried and their fit `ranges`
+// (group_fit::fit_ranges()); the simulations' `sample_spacing`, `dt_safety`, `stop_fraction`;
+// `z`: the significance a held-out improvement needs; `bic`: the BIC drop that names an effect
+// when nothing is held out (6: "strong" on Kass and Raftery's 1995 scale); `checkpoint`: the cache
+// file of simulations ("" for none); `fresh`: ignore it; `report`: a folder for discrepancy.json,
+// report.md and the plots ("" for none).
+fn workflow_defaults() {
+    #{
+        specimens: 3, seed: 1, points: 60,
+        bounds: #{ youngs: [100.0e6, 3000.0e6], breakage_strain: [0.001, 0.02] },
+        particles: 6, iterations: 4, base_evaluations: 40, scan: 3, effect_evaluations: 24,
+        effects: effect_names(), ranges: gf::fit_ranges(),
+        sample_spacing: 2.0e-6, dt_safety: 0.1, stop_fraction: 0.08,
+        z: 2.0, bic: 6.0, checkpoint: "", fresh: false, report: ""
+    }
+}
+
+private fn workflow_options(opts) {
+    let o = workflow_defaults();
+    for key in opts.keys() {
+        if !(key in o) {
+            throw `discrepancy::run: unknown option ``${key}`` (known: ${o.keys()})`;
+        }
+    }
+    o.mixin(opts);
+    let library = effect_names();
+    for e in o.effects {
+        if !(e in library) {
+            throw `discrepancy::run: ``effects``: unknown effect "${e}" (known: ${library})`;
+        }
+    }
+    for key in ["specimens", "points", "particles", "iterations", "base_evaluations", "scan",
+                "effect_evaluations"] {
+        if type_of(o[key]) != "i64" || o[key] < 1 {
+            throw `discrepancy::run: ``${key}`` = ${o[key]}: needs a whole number >= 1`;
+        }
+    }
+    if o.points < 8 {
+        throw `discrepancy::run: ``points`` = ${o.points}: at least 8`;
+    }
+    if o.effect_evaluations <= 3 * o.scan {
+        throw `discrepancy::run: ``effect_evaluations`` = ${o.effect_evaluations} must exceed 3 × ``scan`` = ${3 * o.scan} (the scan's tests)`;
+    }
+    o
+}
+
+// The simulations of `models` through the cache `this` (group_fit::simulate), which keeps them.
+private fn simulated(problem, o, models) {
+    let r = gf::simulate(this, problem, o, models);
+    this.models = r.cache.models;
+    this.simulations = r.cache.simulations;
+    this.seconds = r.cache.seconds;
+    r.sims
+}
+
+// The objective of a fit in coordinates `spec`: each point's misfit to the fitted curves, the
+// simulations through the cache `this`.
+private fn misfits(problem, o, spec, points) {
+    let sims = this.simulated(problem, o, points.map(|x| gf::model_at(spec, x)));
+    sims.map(|s| gf::misfit(problem, s, "fit"))
+}
+
+// Per group: the residual of the measured mean against a simulation, its noise (the standard error
+// of the mean of the replicates; a lone curve's own noise) and the regimes of locate().
+private fn located(problem, sim) {
+    let out = [];
+    for g in 0..problem.groups.len() {
+        let group = problem.groups[g];
+        let r = [];
+        for i in 0..group.grid.len() { r.push(group.mean[i] - sim.curves[g][i]); }
+        let root_m = sqrt(group.m.to_float());
+        let noise = group.sd.map(|s| s / root_m);
+        out.push(#{ group: g, speed: group.rig.speed, files: group.files,
+                    regimes: regimes_of(group.grid, group.mean, r, noise), residual: r,
+                    total_rms: rms_of(r, 0, r.len()) });
+    }
+    out
+}
+
+// A gap: the RMS force difference over all curves and per regime (pooled over the groups), and
+// `beyond_noise` = √max(total² − noise², 0), the part that the scatter of the measured mean
+// (sd² / m) and of the simulated mean (sd² / specimens, the measured specimens' scatter standing in
+// for the simulated ones') cannot explain: a perfect model still leaves `noise`.
+private fn gap_of(problem, sim, specimens) {
+    let groups = located(problem, sim);
+    let per = #{};
+    for g in groups {
+        for reg in g.regimes {
+            if !(reg.name in per) { per[reg.name] = #{ ss: 0.0, points: 0 }; }
+            per[reg.name].ss += reg.rms * reg.rms * reg.points.to_float();
+            per[reg.name].points += reg.points;
+        }
+    }
+    let regimes = #{};
+    for name in per.keys() { regimes[name] = sqrt(per[name].ss / per[name].points.to_float()); }
+    let noise = 0.0;
+    let n = 0;
+    for g in problem.groups {
+        for v in g.sd { noise += v * v * (1.0 / g.m.to_float() + 1.0 / specimens.to_float()); n += 1; }
+    }
+    let noise = sqrt(noise / n.to_float());
+    let total = gf::misfit(problem, sim, "all");
+    #{ total: total, noise: noise, beyond_noise: sqrt((total * total - noise * noise).max(0.0)),
+       regimes: regimes }
+}
+
+// The held-out comparison of two simulations a and b: the drop of the held-out mean square from a
+// to b, and its z-score against the held-out specimens' scatter. With held-out mean h = μ + ε,
+// ms_a − ms_b = mean((b − a)(2μ − a − b)) + 2·mean((b − a)·ε), and the noise term has a standard
+// deviation of about 2·√mean((b − a)²σ²)·√(L / n) for σ the standard error of the held-out mean
+// and n / L independent points (L the correlation length).
+private fn held_out_z(problem, a, b, length) {
+    let drop = 0.0;
+    let noise = 0.0;
+    let n = 0;
+    for g in 0..problem.groups.len() {
+        let group = problem.groups[g];
+        if group.held_mean == () { continue; }
+        let m = group.held.len().to_float();
+        for i in 0..group.grid.len() {
+            let h = group.held_mean[i];
+            drop += (h - a.curves[g][i]) ** 2 - (h - b.curves[g][i]) ** 2;
+            noise += (b.curves[g][i] - a.curves[g][i]) ** 2 * group.sd[i] ** 2 / m;
+            n += 1;
+        }
+    }
+    if n == 0 || a.error != "" || b.error != "" { return #{ drop: 0.0, z: 0.0 }; }
+    let drop = drop / n.to_float();
+    let sd = 2.0 * sqrt(noise / n.to_float()) * sqrt(length.to_float() / n.to_float());
+    #{ drop: drop, z: if sd > 0.0 { drop / sd } else { 0.0 } }
+}
+
+// Bayesian information criterion of a fit with k parameters on n_eff independent points.
+private fn bic(fit_rms, k, n_eff) {
+    n_eff * (fit_rms * fit_rms).max(1.0e-300).ln() + k.to_float() * n_eff.ln()
+}
+
+// One effect fitted from the base optimum. The effect's parameters are scanned at `scan` values
+// (along the diagonal of their box) each with Young's modulus at the base value and at 1.5 times
+// above and below it (an effect that stiffens or softens the agglomerate is otherwise masked by the
+// base fit's modulus, which absorbed it), then Nelder–Mead runs over all coordinates from the best
+// scanned point. `misfit_of` and `simulate_at` are the workflow's closures over its cache.
+private fn fit_effect(misfit_of, simulate_at, problem, o, effect, base) {
+    let spec = gf::coordinates(o.bounds, effect, o.ranges,
+                               gf::bond_strength(base.model, problem.groups[0].rig.primary_diameter));
+    let extra = spec.len() - 2;
+    let points = [];
+    for k in 0..o.scan {
+        let t = (k + 1).to_float() / (o.scan + 1).to_float();
+        for factor in [1.0, 1.5, 1.0 / 1.5] {
+            let x = base.x;
+            x[0] = (x[0] + factor.ln()).max(spec[0].low).min(spec[0].high);
+            for j in 2..spec.len() { x.push(spec[j].low + t * (spec[j].high - spec[j].low)); }
+            points.push(x);
+        }
+    }
+    let done = 0;
+    let total = o.effect_evaluations;
+    let label = `3/5 ${effect}`;
+    let objective = |xs| {
+        let f = misfit_of.call(spec, xs);
+        done += xs.len();
+        progress(label, done.min(total - 1), total);
+        f
+    };
+    let scanned = objective.call(points);
+    let best = 0;
+    for k in 0..scanned.len() { if scanned[k] < scanned[best] { best = k; } }
+    let step = [0.1, 0.1];
+    for j in 0..extra { step.push(0.2); }
+    let nm = refine::nelder_mead(objective, points[best],
+                                 #{ bounds: gf::box_of(spec), step: step, f0: scanned[best],
+                                    max_evaluations: o.effect_evaluations - points.len() });
+    progress(label, total, total);
+    let model = gf::model_at(spec, nm.x);
+    #{ effect: effect, spec: spec, x: nm.x, model: model, k: spec.len(),
+       evaluations: points.len() + nm.evaluations, sim: simulate_at.call(problem, [model])[0] }
+}
+
+// The conditions a separating measurement may change, each a copy of the problem's groups at other
+// settings: the plate speed four times above the fastest and below the slowest measured, and 1.5
+// times the plate travel.
+private fn conditions(problem) {
+    let speeds = problem.groups.map(|g| g.rig.speed);
+    let fast = speeds.reduce(|a, v| a.max(v), 0.0);
+    let slow = speeds.reduce(|a, v| a.min(v), 1.0e300);
+    let first = problem.groups[0];
+    let at = |what, speed, travel| {
+        let g = first;
+        g.rig.speed = speed;
+        g.rig.max_displacement = travel;
+        g.grid = linspace(0.0, travel, first.grid.len());
+        #{ what: what, speed: speed, travel: travel, problem: #{ groups: [g], tag: what } }
+    };
+    let travel = first.rig.max_displacement;
+    [at.call(`plate speed ${4.0 * fast} m/s`, 4.0 * fast, travel),
+     at.call(`plate speed ${slow / 4.0} m/s`, slow / 4.0, travel),
+     at.call(`plate travel ${1.5 * travel / mm} mm`, first.rig.speed, 1.5 * travel)]
+}
+
+// The measurement that tells two fitted effects a and b apart best: each condition simulated with
+// both, their difference against the scatter of the mean of as many replicates as the first group
+// has; the measured conditions for comparison.
+private fn separating(simulate_at, problem, a, b) {
+    let first = problem.groups[0];
+    let sigma = rms_of(first.sd, 0, first.sd.len()) / sqrt(first.m.to_float());
+    let difference = |p, sa, sb| {
+        let ss = 0.0;
+        let n = 0;
+        for g in 0..p.groups.len() {
+            for i in 0..p.groups[g].grid.len() { ss += (sa.curves[g][i] - sb.curves[g][i]) ** 2; n += 1; }
+        }
+        sqrt(ss / n.to_float())
+    };
+    let now = difference.call(problem, a.sim, b.sim);
+    let options = [];
+    for c in conditions(problem) {
+        let sims = simulate_at.call(c.problem, [a.model, b.model]);
+        if sims[0].error != "" || sims[1].error != "" { continue; }
+        let d = difference.call(c.problem, sims[0], sims[1]);
+        options.push(#{ measurement: c.what, difference: d, ratio: if sigma > 0.0 { d / sigma } else { 0.0 } });
+    }
+    options.sort(|x, y| if x.ratio > y.ratio { -1 } else if x.ratio < y.ratio { 1 } else { 0 });
+    #{ best: if options.len() > 0 { options[0].measurement } else { "more replicates" },
+       measured_difference: now, noise: sigma, options: options }
+}
+
+// Runs the discrepancy workflow on the data folder `dir` (discrepancy.md): calibrates the base
+// model, locates the disagreement, fits each effect of `effects` from the base optimum, names the
+// one whose held-out improvement is significant and largest (or "none", or two that fit alike
+// with the measurement that would separate them), and shows the gap before and after. Options:
+// workflow_defaults(). Returns the map written to discrepancy.json.
+fn run(dir, opts) {
+    let o = workflow_options(opts);
+    let data = read_data(dir);
+    let problem = gf::problem(data, o);
+    let cache = gf::cache(problem, o, o.checkpoint, o.fresh);
+
+    // 1. The base model.
+    let spec0 = gf::coordinates(o.bounds, "", o.ranges, 0.0);
+    let done = 0;
+    let total = o.base_evaluations;
+    // The cache is shared by these closures: whatever fit calls them, it keeps every simulation.
+    let misfit_of = |spec, xs| cache.misfits(problem, o, spec, xs);
+    let simulate_at = |p, models| cache.simulated(p, o, models);
+    let base_objective = |xs| {
+        let f = misfit_of.call(spec0, xs);
+        done += xs.len();
+        progress("1/5 base fit", done.min(total - 1), total);
+        f
+    };
+    let fit0 = refine::fit(base_objective, #{ bounds: gf::box_of(spec0), particles: o.particles,
+                                               iterations: o.iterations, seed: o.seed,
+                                               max_evaluations: o.base_evaluations, restarts: 2 });
+    progress("1/5 base fit", total, total);
+    let base = #{ effect: "", spec: spec0, x: fit0.x, model: gf::model_at(spec0, fit0.x), k: 2,
+                  evaluations: fit0.evaluations };
+    base.sim = simulate_at.call(problem, [base.model])[0];
+
+    // 2. Where it disagrees.
+    let where = located(problem, base.sim);
+    let length = gf::correlation_length(gf::residuals(problem, base.sim, "fit"));
+    let n_fit = 0;
+    for g in problem.groups { if g.fit_mean != () { n_fit += g.grid.len(); } }
+    let n_eff = (n_fit.to_float() / length.to_float()).max(2.0);
+    let held = problem.split != "none";
+    let score = |f| #{ fit: gf::misfit(problem, f.sim, "fit"),
+                       held_out: if held { gf::misfit(problem, f.sim, "held") } else { () },
+                       bic: bic(gf::misfit(problem, f.sim, "fit"), f.k, n_eff) };
+    let base_score = score.call(base);
+
+    // 3. Each effect.
+    let tried = [];
+    for effect in o.effects {
+        let f = fit_effect(misfit_of, simulate_at, problem, o, effect, base);
+        let s = score.call(f);
+        let z = held_out_z(problem, base.sim, f.sim, length);
+        let qualifies = if held { z.z >= o.z && s.bic < base_score.bic }
+                        else { base_score.bic - s.bic >= o.bic };
+        tried.push(#{ effect: effect, fit: f, score: s, z: z.z, drop: z.drop, qualifies: qualifies });
+        print(`discrepancy: ${effect}: fit ${s.fit} N, held out ${s.held_out} N (z ${z.z}), BIC ${s.bic - base_score.bic} against the base`);
+    }
+    // Best first: by held-out misfit, or by BIC where nothing is held out.
+    let key = |t| if held { t.score.held_out } else { t.score.bic };
+    tried.sort(|a, b| { let ka = key.call(a); let kb = key.call(b);
+                        if ka < kb { -1 } else if ka > kb { 1 } else { 0 } });
+
+    // 4. Decide.
+    progress("4/5 decide", 0, 1);
+    let candidates = tried.filter(|t| t.qualifies);
+    let named = "none";
+    let ambiguous_with = [];
+    let separating_measurement = ();
+    let extended = base;
+    if candidates.len() > 0 {
+        let best = candidates[0];
+        named = best.effect;
+        extended = best.fit;
+        if candidates.len() > 1 {
+            let second = candidates[1];
+            let alike = if held { held_out_z(problem, second.fit.sim, best.fit.sim, length).z < o.z }
+                        else { second.score.bic - best.score.bic < 2.0 };
+            if alike {
+                ambiguous_with = [second.effect];
+                separating_measurement = separating(simulate_at, problem, best.fit, second.fit);
+            }
+        }
+    }
+    progress("4/5 decide", 1, 1);
+    let undetected = ();
+    if named == "none" && tried.len() > 0 && held {
+        // The effect that came closest, and how many held-out replicates would make its improvement
+        // significant: z grows with the square root of the replicates.
+        let near = tried[0];
+        let m_held = 0;
+        for g in problem.groups { m_held += g.held.len(); }
+        undetected = #{ closest: near.effect, z: near.z,
+                        replicates_needed: if near.z > 0.0 { (m_held.to_float() * (o.z / near.z) ** 2).ceiling().to_int() } else { () } };
+    }
+
+    // 5. Show.
+    let describe = |f| #{ parameters: f.model.parameters, effects: f.model.effects,
+                          evaluations: f.evaluations };
+    let ranking = tried.map(|t| #{ effect: t.effect, held_out: t.score.held_out, held_out_z: t.z,
+                                   fit: t.score.fit, bic: t.score.bic,
+                                   delta_bic: t.score.bic - base_score.bic, qualifies: t.qualifies,
+                                   parameters: t.fit.model.effects[t.effect],
+                                   base_parameters: t.fit.model.parameters,
+                                   evaluations: t.fit.evaluations });
+    let b = describe.call(base);
+    b.objective = base_score.fit;
+    b.held_out = base_score.held_out;
+    b.bic = base_score.bic;
+    let e = describe.call(extended);
+    e.effect = named;
+    e.objective = gf::misfit(problem, extended.sim, "fit");
+    e.held_out = if held { gf::misfit(problem, extended.sim, "held") } else { () };
+    let result = #{
+        named: named, ranking: ranking, ambiguous_with: ambiguous_with,
+        separating_measurement: separating_measurement, base: b, extended: e,
+        gap_before: gap_of(problem, base.sim, o.specimens), gap_after: gap_of(problem, extended.sim, o.specimens),
+        regimes: where.map(|g| #{ group: g.group, speed: g.speed, files: g.files,
+                                  regimes: g.regimes.filter(|r| r.systematic).map(|r| r.name),
+                                  detail: g.regimes }),
+        not_detectable: undetected,
+        noise: #{ split: problem.split, correlation_length: length, independent_points: n_eff,
+                  from: if problem.groups.some(|g| g.m >= 2) { "replicates" } else { "curve" } },
+        notes: data.notes, data: dir,
+        cost: #{ simulations: cache.simulations, seconds: cache.seconds, specimens: o.specimens },
+        settings: #{ specimens: o.specimens, seed: o.seed, points: o.points, bounds: o.bounds,
+                     base_evaluations: o.base_evaluations, effect_evaluations: o.effect_evaluations,
+                     effects: o.effects, z: o.z, bic: o.bic }
+    };
+    let result = present(result);
+    if o.report != "" {
+        write_report(o.report, problem, result, base, extended);
+    }
+    result
+}
+
+// A value with every () left out (in maps the key, in arrays the element): "absent" in JSON.
+private fn present(v) {
+    let t = type_of(v);
+    if t == "map" {
+        let m = #{};
+        for key in v.keys() { if v[key] != () { m[key] = present(v[key]); } }
+        m
+    } else if t == "array" {
+        v.filter(|x| x != ()).map(|x| present(x))
+    } else {
+        v
+    }
+}
+
+// --- The report ---
+
+private fn number(v) {
+    if v == () { "–" } else if type_of(v) == "f64" { v.to_string().sub_string(0, 6) } else { `${v}` }
+}
+
+private fn regime_table(before, after) {
+    let lines = ["| regime | RMS before [N] | RMS after [N] |", "|---|---|---|"];
+    for name in ["initial_loading", "pre_peak", "peak", "post_break"] {
+        if name in before.regimes {
+            lines.push(`| ${name} | ${number(before.regimes[name])} | ${number(after.regimes[name] ?? ())} |`);
+        }
+    }
+    lines.push(`| all | ${number(before.total)} | ${number(after.total)} |`);
+    lines.push(`| all, beyond the noise (${number(before.noise)} N) | ${number(before.beyond_noise)} | ${number(after.beyond_noise)} |`);
+    lines
+}
+
+// Writes into `folder`: discrepancy.json (the result), extended.json (the extended model, for
+// lf::spt_options(m.parameters, rig with effects: m.effects)), report.md, and per group g
+// fit_g.csv / .png / .svg (measured mean, base and extended fits) and residuals_g.png / .svg
+// (measured mean − fit, before and after).
+private fn write_report(folder, problem, r, base, extended) {
+    progress("5/5 report", 0, 1);
+    create_dir(folder);
+    write_json(`${folder}/discrepancy.json`, r);
+    write_json(`${folder}/extended.json`, #{ model: "lf", parameters: r.extended.parameters,
+                                             effects: r.extended.effects, effect: r.named });
+    let text = ["# What the model is missing", ""];
+    text.push(`Data: ${r.data} (${problem.groups.len()} groups, held out: ${r.noise.split}; noise from ${r.noise.from}).`);
+    for n in r.notes { text.push(`- ${n}`); }
+    text.push("");
+    if r.named == "none" {
+        text.push("**No effect of the library explains the gap significantly.**");
+        if "not_detectable" in r {
+            let u = r.not_detectable;
+            text.push(`The closest, ${u.closest}, improves the held-out fit with z = ${number(u.z)}; ` +
+                      `about ${u.replicates_needed ?? "(no improvement:) any number of"} held-out replicates would make that significant (z >= 2).`);
+        }
+    } else {
+        text.push(`**Named: ${r.named}** with ${r.extended.effects[r.named]}.`);
+    }
+    if r.ambiguous_with.len() > 0 {
+        let s = r.separating_measurement;
+        text.push("");
+        text.push(`${r.named} and ${r.ambiguous_with[0]} fit these data alike. The measurement that would tell them apart: **${s.best}** (the two fits differ there by ${number(if s.options.len() > 0 { s.options[0].difference } else { () })} N RMS, ${number(if s.options.len() > 0 { s.options[0].ratio } else { () })} times the scatter of the mean; at the measured conditions by ${number(s.measured_difference)} N).`);
+    }
+    text.push("");
+    text.push(`Base fit: E = ${number(r.base.parameters.youngs / MPa)} MPa, ε_break = ${number(r.base.parameters.breakage_strain)}; extended: E = ${number(r.extended.parameters.youngs / MPa)} MPa, ε_break = ${number(r.extended.parameters.breakage_strain)}.`);
+    text.push("");
+    text.push("## Gap (RMS of measured mean − fit, all curves)");
+    text += regime_table(r.gap_before, r.gap_after);
+    text.push("");
+    text.push("## Where the base model disagrees");
+    for g in r.regimes {
+        text.push(`- speed ${g.speed} m/s: systematic in ${if g.regimes.len() > 0 { g.regimes } else { "no regime" }}`);
+    }
+    text.push("");
+    text.push("## Effects tried (best first)");
+    text.push("| effect | held out [N] | z | fit [N] | ΔBIC | qualifies | parameters |");
+    text.push("|---|---|---|---|---|---|---|");
+    text.push(`| (base) | ${number(r.base.held_out ?? ())} | | ${number(r.base.objective)} | 0 | | |`);
+    for t in r.ranking {
+        text.push(`| ${t.effect} | ${number(t.held_out ?? ())} | ${number(t.held_out_z)} | ${number(t.fit)} | ${number(t.delta_bic)} | ${t.qualifies} | ${t.parameters} |`);
+    }
+    text.push("");
+    text.push(`Cost: ${r.cost.simulations} simulations (${r.cost.specimens} specimens per group and model), ${number(r.cost.seconds)} s.`);
+    write_text(`${folder}/report.md`, text.reduce(|a, l| a + l + "\n", ""));
+    for g in 0..problem.groups.len() {
+        let group = problem.groups[g];
+        let measured = curve(group.grid, group.mean);
+        let before = curve(group.grid, base.sim.curves[g]);
+        let after = curve(group.grid, extended.sim.curves[g]);
+        let rows = [];
+        for i in 0..group.grid.len() {
+            rows.push([group.grid[i], group.mean[i], base.sim.curves[g][i], extended.sim.curves[g][i]]);
+        }
+        write_csv(`${folder}/fit_${g}.csv`, ["displacement_m", "measured_N", "base_N", "extended_N"], rows);
+        let title = `${group.rig.speed} m/s, ${group.m} curves`;
+        curves::force_displacement_plot(`${folder}/fit_${g}`, [measured, before, after],
+                                        ["measured (mean)", "base fit", `with ${r.named}`], title);
+        let rb = [];
+        let ra = [];
+        for i in 0..group.grid.len() {
+            rb.push(group.mean[i] - base.sim.curves[g][i]);
+            ra.push(group.mean[i] - extended.sim.curves[g][i]);
+        }
+        for ext in ["png", "svg"] {
+            plot(#{ file: `${folder}/residuals_${g}.${ext}`,
+                    curves: [curve(group.grid, rb), curve(group.grid, ra)],
+                    labels: ["before", `after (${r.named})`], title: `residual, ${title}`,
+                    x_label: "displacement [mm]", y_label: "measured − simulated [N]", x_scale: 1000.0 });
+        }
+    }
+    progress("5/5 report", 1, 1);
 }

@@ -45,6 +45,26 @@ fn small_settings(name: &str) -> Option<&'static [&'static str]> {
             "effect=plasticity",
             "seed=3",
         ]),
+        // Run at this size by tests/discrepancy_workflow.rs.
+        "discrepancy.rhai" => Some(&[
+            "effects=compliance,coating",
+            "specimens=1",
+            "base_evaluations=10",
+            "effect_evaluations=6",
+        ]),
+        // Run at this size by tests/discrepancy_workflow.rs.
+        "discrepancy_benchmark.rhai" => Some(&[
+            "effects=compliance",
+            "levels=2",
+            "seeds=1",
+            "nulls=1",
+            "replicates=2",
+            "max_displacement=0.08",
+            "specimens=1",
+            "base_evaluations=6",
+            "scan=1",
+            "effect_evaluations=5",
+        ]),
         "sensitivity.rhai" => Some(&[
             "diameter=0.8",
             "max_displacement=0.05",

@@ -141,6 +141,15 @@ pub mod functions {
         Ok(())
     }
 
+    /// Writes text as it is (a report, a note), replacing the file atomically.
+    #[rhai_fn(return_raw)]
+    pub fn write_text(ctx: NativeCallContext, path: &str, text: &str) -> ScriptResult<()> {
+        replace_atomically(Path::new(path), text)
+            .map_err(|e| script_error(format!("write_text: {path}: {e}")))?;
+        RunContext::of(&ctx).wrote(Path::new(path));
+        Ok(())
+    }
+
     pub fn file_exists(path: &str) -> bool {
         Path::new(path).is_file()
     }

@@ -1,11 +1,17 @@
 //! The run a script is part of: `arg(name, default)` (the `--set` values), `out_dir()`,
-//! `out(name)`, `record(key, value)` (into the manifest) and `help(name)`.
+//! `out(name)`, `record(key, value)` (into the manifest), `progress(label, done, total)` (a bar per
+//! stage of a long script) and `help(name)`.
 
 use crate::context::RunContext;
 use crate::errors::{script_error, ScriptResult};
 use crate::options::shown;
+use crate::progress::Progress;
 use crate::reference;
 use rhai::plugin::*;
+use std::sync::Mutex;
+
+/// The bar of the stage a script reports now: a new label ends the previous one.
+static STAGE: Mutex<Option<(String, Progress)>> = Mutex::new(None);
 
 /// A `--set` value checked against the type of the script's default, so `--set count=abc` is
 /// reported where it is read instead of failing later in arithmetic.
@@ -68,6 +74,28 @@ pub mod functions {
             ))
         })?;
         RunContext::of(&ctx).note(key, json);
+        Ok(())
+    }
+
+    /// Shows `done` of `total` for the stage `label` (a bar on a terminal, nothing otherwise); a
+    /// stage ends when `done` reaches `total` or another label is reported.
+    #[rhai_fn(return_raw)]
+    pub fn progress(label: &str, done: i64, total: i64) -> ScriptResult<()> {
+        if total < 1 || done < 0 {
+            return Err(script_error(format!(
+                "progress: `total` must be >= 1 and `done` >= 0, got done = {done}, total = {total}"
+            )));
+        }
+        let mut stage = STAGE.lock().unwrap_or_else(|e| e.into_inner());
+        if stage.as_ref().is_none_or(|(current, _)| current != label) {
+            *stage = Some((label.to_string(), Progress::new(label, total as u64)));
+        }
+        if let Some((_, bar)) = stage.as_mut() {
+            bar.set(done as u64, String::new);
+        }
+        if done >= total {
+            *stage = None;
+        }
         Ok(())
     }
 

@@ -1,0 +1,115 @@
+// How well the discrepancy workflow names a hidden effect: data made with each effect of the
+// library at three magnitudes (discrepancy::magnitudes(): weak, medium, strong) and several seeds,
+// plus null data without an effect, each run through the workflow with the small case's settings
+// (discrepancy::small_case()). Not part of the tests: about two minutes per case on two cores.
+//
+//   dembpm script scripts/discrepancy_benchmark.rhai --out OUT [--set levels=2 --set seeds=1 --set nulls=4]
+//
+// Writes OUT/cases/K/ (data, truth.json, the workflow's report and checkpoint) and OUT/case_K.json
+// per case as it finishes (a rerun skips finished cases and resumes the one interrupted), then
+// OUT/confusion.csv (rows: hidden effect, columns: named), OUT/summary.json and OUT/summary.md:
+// top-1 rate (named = hidden), top-2 rate (hidden among the two best held-out scores), false
+// discoveries on null data, "none" rate on effect data, and the median reduction of the gap beyond
+// the noise where the hidden effect was named.
+//
+// Knobs: effects (comma separated; all), levels (comma separated from 0 = weak, 1, 2 = strong;
+// 0,1,2), seeds (per effect and level; 2), nulls (12), first_seed (1); the small case's settings
+// may be changed: replicates, max_displacement [mm] (the data), specimens, particles, iterations,
+// base_evaluations, scan, effect_evaluations, points (the workflow).
+
+import "discrepancy" as d;
+
+let library = effect_names();
+let effects = `${arg("effects", "")}`;
+let effects = if effects == "" { library } else { effects.split(",").map(|e| { e.trim(); e }) };
+let levels = `${arg("levels", "0,1,2")}`.split(",").map(|v| parse_int(v));
+let seeds = arg("seeds", 2);
+let nulls = arg("nulls", 12);
+let first_seed = arg("first_seed", 1);
+let small = d::small_case();
+small.data.replicates = arg("replicates", small.data.replicates);
+small.data.max_displacement = arg("max_displacement", small.data.max_displacement / mm) * mm;
+for key in ["specimens", "particles", "iterations", "base_evaluations", "scan", "effect_evaluations"] {
+    small.workflow[key] = arg(key, small.workflow[key]);
+}
+small.workflow.points = arg("points", d::workflow_defaults().points);
+let magnitudes = d::magnitudes();
+
+let cases = [];
+for e in effects {
+    for level in levels {
+        for k in 0..seeds { cases.push(#{ effect: e, level: level, seed: first_seed + k }); }
+    }
+}
+for k in 0..nulls { cases.push(#{ effect: "none", level: -1, seed: first_seed + 100 + k }); }
+
+let results = [];
+for n in 0..cases.len() {
+    let c = cases[n];
+    let file = out(`case_${n}.json`);
+    if file_exists(file) {
+        results.push(read_json(file));
+        continue;
+    }
+    print(`case ${n + 1}/${cases.len()}: ${c.effect} level ${c.level} seed ${c.seed}`);
+    let folder = out(`cases/${n}`);
+    let data = small.data;
+    data.effect = c.effect;
+    data.seed = c.seed;
+    if c.effect != "none" {
+        data.ranges = #{};
+        data.ranges[c.effect] = magnitudes[c.effect][c.level];
+    }
+    let truth = if file_exists(`${folder}/truth.json`) { read_json(`${folder}/truth.json`) }
+                else { let t = d::make_data(`${folder}/data`, data); write_json(`${folder}/truth.json`, t); t };
+    let w = small.workflow;
+    w.checkpoint = `${folder}/checkpoint.json`;
+    w.report = folder;
+    let r = d::run(`${folder}/data`, w);
+    let row = #{ effect: c.effect, level: c.level, seed: c.seed, truth: truth.effect_parameters,
+                 named: r.named, ambiguous_with: r.ambiguous_with,
+                 top2: r.ranking.map(|t| t.effect).extract(0, 2),
+                 gap_before: r.gap_before.total, gap_after: r.gap_after.total,
+                 beyond_before: r.gap_before.beyond_noise, beyond_after: r.gap_after.beyond_noise,
+                 simulations: r.cost.simulations, seconds: r.cost.seconds };
+    write_json(file, row);
+    results.push(row);
+}
+
+// The confusion table and the rates.
+let columns = library + ["none"];
+let rows = [];
+for hidden in library + ["none"] {
+    let row = [hidden];
+    for named in columns {
+        row.push(results.filter(|r| r.effect == hidden && r.named == named).len());
+    }
+    rows.push(row);
+}
+write_csv(out("confusion.csv"), ["hidden"] + columns, rows);
+let with_effect = results.filter(|r| r.effect != "none");
+let without = results.filter(|r| r.effect == "none");
+let rate = |list, test| if list.len() == 0 { 0.0 } else { list.filter(test).len().to_float() / list.len().to_float() };
+let reductions = with_effect.filter(|r| r.named == r.effect && r.beyond_before > 0.0)
+                            .map(|r| 1.0 - r.beyond_after / r.beyond_before);
+reductions.sort();
+let median = if reductions.len() == 0 { () } else { reductions[reductions.len() / 2] };
+let summary = #{
+    cases: results.len(), effect_cases: with_effect.len(), null_cases: without.len(),
+    top1: rate.call(with_effect, |r| r.named == r.effect),
+    top2: rate.call(with_effect, |r| r.top2.contains(r.effect)),
+    none_on_effect_data: rate.call(with_effect, |r| r.named == "none"),
+    false_discoveries: rate.call(without, |r| r.named != "none"),
+    median_gap_reduction: median ?? "no case named correctly",
+    per_level: levels.map(|l| #{ level: l, top1: rate.call(with_effect.filter(|r| r.level == l), |r| r.named == r.effect) }),
+    simulations: results.reduce(|a, r| a + r.simulations, 0),
+    seconds: results.reduce(|a, r| a + r.seconds, 0.0)
+};
+write_json(out("summary.json"), summary);
+let md = ["| hidden \\ named | " + columns.reduce(|a, c| a + c + " | ", ""),
+          "|---|" + columns.reduce(|a, c| a + "---|", "")];
+for row in rows { md.push("| " + row.reduce(|a, v| a + `${v} | `, "")); }
+md.push("");
+md.push(`top-1 ${summary.top1}, top-2 ${summary.top2}, "none" on effect data ${summary.none_on_effect_data}, false discoveries on null data ${summary.false_discoveries}, median reduction of the gap beyond the noise ${summary.median_gap_reduction}; ${summary.simulations} simulations, ${summary.seconds} s.`);
+write_text(out("summary.md"), md.reduce(|a, l| a + l + "\n", ""));
+print(md.reduce(|a, l| a + l + "\n", ""));

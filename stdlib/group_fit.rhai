@@ -1,0 +1,328 @@
+// The LF model of scripts/spt.rhai simulated against groups of replicate measurements, as the
+// discrepancy workflow fits it: the groups and their split into fitted and held-out curves, model
+// parameters as optimiser coordinates, ensembles of simulated specimens, and a cache of every
+// evaluation that is also the workflow's checkpoint.
+//
+//   import "group_fit" as gf;
+//   let problem = gf::problem(d::read_data(dir), settings);
+//   let cache = gf::cache(problem, settings, out("checkpoint.json"));
+//   let r = gf::simulate(cache, problem, settings, [#{ parameters: #{ youngs: 6.0e8 }, effects: #{} }]);
+//   cache = r.cache;
+//   gf::misfit(problem, r.sims[0], "fit");
+//
+// Specimen scatter: the measured specimens' agglomerate seeds are unknown, so one simulated
+// specimen is no better a stand-in than any other. Each group is simulated as an ensemble of
+// `specimens` agglomerates (seeds seed, seed + 1, ...: the same for every model, so that two
+// models differ by their parameters, not by their specimens) and compared by its mean.
+
+import "lf" as lf;
+
+// The ranges in which the workflow fits each effect's parameters: [low, high, scale]; "log"
+// parameters are fitted in ln x. They span each effect from barely there to strong (the effect's
+// "off" value at or beyond the weak end: compliance ∞, rolling 0, plasticity 0.95, viscosity 0,
+// coating stiffening 1, adhesion 0, size_spread 0, wall_friction the base 0.8), within the limits
+// the effect library accepts (viscosity's damping at most 1). adhesion.force is in units of the
+// bond strength E·ε_break·π(d_b/2)² of the base fit.
+fn fit_ranges() {
+    #{
+        compliance: #{ stiffness: [1.0e4, 1.0e7, "log"] },
+        rolling: #{ friction: [0.01, 1.0, "log"] },
+        plasticity: #{ fraction: [0.01, 0.9, "log"] },
+        viscosity: #{ damping: [0.02, 1.0, "log"] },
+        coating: #{ thickness: [0.05, 0.49, "linear"], stiffening: [1.0, 10.0, "log"] },
+        adhesion: #{ force: [0.3, 30.0, "log"] },
+        size_spread: #{ cv: [0.02, 0.3, "linear"] },
+        wall_friction: #{ friction: [0.0, 1.5, "linear"] }
+    }
+}
+
+// The misfit given to a model whose simulation failed [N]: far above any real one, so that an
+// optimiser moves away from it.
+private fn failed_misfit() { 1.0e6 }
+
+// --- Groups ---
+
+private fn mean_of(ys, rows) {
+    let n = ys[0].len();
+    let sum = [];
+    sum.pad(n, 0.0);
+    for k in rows {
+        for i in 0..n { sum[i] += ys[k][i]; }
+    }
+    sum.map(|v| v / rows.len().to_float())
+}
+
+// The noise of a lone curve on the grid, from its high-frequency part: sd(second differences) / √6.
+private fn curve_noise(y) {
+    let ss = 0.0;
+    for i in 1..y.len() - 1 { ss += (y[i + 1] - 2.0 * y[i] + y[i - 1]) ** 2; }
+    sqrt(ss / (y.len() - 2).to_float() / 6.0)
+}
+
+// The groups of a data set (discrepancy::read_data) on a grid of `o.points` displacements over each
+// group's longest curve (a measured test that ended early holds its last force), and which curves
+// are fitted and which held out: with replicates, every second replicate of each group is held out
+// (the first, third, ... fitted); with one curve per group and several groups, the last group is
+// held out; with a single curve nothing is (`split` says which). Per group: `rig` (diameter,
+// primary_diameter, speed, max_displacement), `grid`, `ys` (each curve on the grid), `fit`,
+// `held` (indices into ys), `fit_mean`, `held_mean` (or ()), `mean`, `sd` (the replicates' standard
+// deviation at each point; a lone curve's own noise), `m`, `files`.
+fn problem(data, o) {
+    let count = 0;
+    for c in data.curves { count = count.max(c.group + 1); }
+    let groups = [];
+    for g in 0..count {
+        let curves = data.curves.filter(|c| c.group == g);
+        let first = curves[0];
+        if first.model != "lf" {
+            throw `discrepancy: ${first.file}: model "${first.model}": the workflow fits the LF model only (scripts/spt.rhai); an HF base model is not yet provided`;
+        }
+        let x_end = 0.0;
+        for c in curves { x_end = x_end.max(c.curve.x[c.curve.len - 1]); }
+        let grid = linspace(0.0, x_end, o.points);
+        let ys = curves.map(|c| c.curve.resample(grid).y);
+        let m = ys.len();
+        let all = [];
+        for k in 0..m { all.push(k); }
+        let mean = mean_of(ys, all);
+        let sd = [];
+        if m >= 2 {
+            for i in 0..o.points {
+                let ss = 0.0;
+                for y in ys { ss += (y[i] - mean[i]) ** 2; }
+                sd.push(sqrt(ss / (m - 1).to_float()));
+            }
+        } else {
+            sd.pad(o.points, curve_noise(ys[0]));
+        }
+        groups.push(#{ rig: #{ diameter: first.diameter, primary_diameter: first.primary_diameter,
+                               speed: first.speed, max_displacement: x_end },
+                       grid: grid, ys: ys, mean: mean, sd: sd, m: m, files: curves.map(|c| c.file),
+                       fit: all, held: [] });
+    }
+    let split = "none";
+    if groups.some(|g| g.m >= 2) {
+        split = "replicates";
+        for g in 0..groups.len() {
+            let m = groups[g].m;
+            if m >= 2 {
+                groups[g].fit = groups[g].fit.filter(|k| k % 2 == 0);
+                let held = [];
+                for k in 0..m { if k % 2 == 1 { held.push(k); } }
+                groups[g].held = held;
+            }
+        }
+    } else if groups.len() >= 2 {
+        split = "groups";
+        let last = groups.len() - 1;
+        groups[last].held = groups[last].fit;
+        groups[last].fit = [];
+    }
+    for g in 0..groups.len() {
+        let group = groups[g];
+        groups[g].fit_mean = if group.fit.len() > 0 { mean_of(group.ys, group.fit) } else { () };
+        groups[g].held_mean = if group.held.len() > 0 { mean_of(group.ys, group.held) } else { () };
+    }
+    #{ groups: groups, split: split }
+}
+
+// --- Models as optimiser coordinates ---
+
+// The coordinates of a fit: the base model's free parameters (`bounds`: youngs and
+// breakage_strain [low, high], fitted in ln x), then the parameters of `effect` ("" for none) in
+// its fit range (`ranges`, fit_ranges()) in alphabetical order. `bond_strength` [N] scales
+// adhesion's force range. Returns [#{ name, effect, key, low, high, log }], bounds in coordinates.
+fn coordinates(bounds, effect, ranges, bond_strength) {
+    let spec = [];
+    for key in ["youngs", "breakage_strain"] {
+        let b = bounds[key];
+        spec.push(#{ name: key, effect: "", key: key, low: b[0].ln(), high: b[1].ln(), log: true });
+    }
+    if effect != "" {
+        if !(effect in ranges) {
+            throw `discrepancy: no fit range for effect "${effect}" (effects with ranges: ${ranges.keys()})`;
+        }
+        let r = ranges[effect];
+        let keys = r.keys();
+        keys.sort();
+        for key in keys {
+            let b = r[key];
+            let scale = if effect == "adhesion" && key == "force" { bond_strength } else { 1.0 };
+            let log = b[2] == "log";
+            let lo = b[0] * scale;
+            let hi = b[1] * scale;
+            spec.push(#{ name: `${effect}.${key}`, effect: effect, key: key,
+                         low: if log { lo.ln() } else { lo }, high: if log { hi.ln() } else { hi },
+                         log: log });
+        }
+    }
+    spec
+}
+
+// The optimiser's box of a coordinate list.
+fn box_of(spec) { spec.map(|c| [c.low, c.high]) }
+
+// The model at coordinates x: #{ parameters: #{ youngs, breakage_strain }, effects: #{ name: #{..} } }.
+fn model_at(spec, x) {
+    let m = #{ parameters: #{}, effects: #{} };
+    for k in 0..spec.len() {
+        let c = spec[k];
+        let v = if c.log { x[k].exp() } else { x[k] };
+        if c.effect == "" {
+            m.parameters[c.key] = v;
+        } else {
+            if !(c.effect in m.effects) { m.effects[c.effect] = #{}; }
+            m.effects[c.effect][c.key] = v;
+        }
+    }
+    m
+}
+
+// The bond strength E·ε_break·π(d_b/2)² of a model [N]: the force one bond carries as it breaks.
+fn bond_strength(m, primary_diameter) {
+    let radius = 0.5 * lf::parameters().bond_diameter_ratio * primary_diameter;
+    m.parameters.youngs * m.parameters.breakage_strain * PI() * radius * radius
+}
+
+// --- Simulations, cached ---
+
+// A fingerprint of what the cached simulations depend on: the settings that shape a simulation and
+// every measured curve (a changed data folder or setting must not reuse old simulations).
+private fn fingerprint(problem, o) {
+    let sums = problem.groups.map(|g| [g.rig, g.files, g.ys.map(|y| y.reduce(|a, v| a + v, 0.0))]);
+    #{ specimens: o.specimens, seed: o.seed, points: o.points, sample_spacing: o.sample_spacing,
+       dt_safety: o.dt_safety, stop_fraction: o.stop_fraction, groups: sums }.to_json()
+}
+
+// The cache of simulations, read from `path` if it holds one of the same problem and settings
+// ("" for a cache in memory only); `fresh` ignores an existing file.
+fn cache(problem, o, path, fresh) {
+    let c = #{ path: path, fingerprint: fingerprint(problem, o), models: #{}, simulations: 0,
+               seconds: 0.0 };
+    if path != "" && file_exists(path) && !fresh {
+        let saved = read_json(path);
+        if type_of(saved) != "map" || saved.version != 1 || saved.fingerprint != c.fingerprint {
+            throw `discrepancy: the checkpoint ${path} belongs to other data or settings; remove it or run with --set fresh=true`;
+        }
+        c.models = saved.models;
+    }
+    c
+}
+
+// The options of one simulated specimen of group g.
+private fn specimen(model, g, k, o) {
+    let r = lf::rig();
+    for key in g.rig.keys() { r[key] = g.rig[key]; }
+    r.sample_spacing = o.sample_spacing;
+    r.dt_safety = o.dt_safety;
+    r.stop_fraction = o.stop_fraction;
+    r.seed = o.seed + k;
+    r.effects = model.effects;
+    lf::spt_options(model.parameters, r)
+}
+
+// The simulated mean curves of `models` on each group's grid: per model #{ curves (one force array
+// per group), error ("" or the first failure's message) }. Models already in the cache are not run
+// again; the others run as one batch (all groups, all specimens), then the cache is saved. A
+// problem with a `tag` (tests at other conditions than those measured) keeps its own entries.
+// Returns #{ cache (updated), sims }.
+fn simulate(cache, problem, o, models) {
+    let todo = [];
+    let runs = [];
+    let tag = problem.tag ?? "";
+    for m in models {
+        let key = tag + m.to_json();
+        if key in cache.models || todo.contains(key) { continue; }
+        todo.push(key);
+        for g in problem.groups {
+            for k in 0..o.specimens { runs.push(specimen(m, g, k, o)); }
+        }
+    }
+    if runs.len() > 0 {
+        let started = timestamp();
+        let results = run_spt_batch(runs);
+        cache.seconds += started.elapsed;
+        cache.simulations += runs.len();
+        let at = 0;
+        for key in todo {
+            let curves = [];
+            let error = "";
+            for g in problem.groups {
+                let n = g.grid.len();
+                let sum = [];
+                sum.pad(n, 0.0);
+                for k in 0..o.specimens {
+                    let r = results[at];
+                    at += 1;
+                    if "error" in r {
+                        if error == "" { error = r.error; }
+                        continue;
+                    }
+                    let y = r.curve.resample(g.grid).y;
+                    for i in 0..n { sum[i] += y[i] / o.specimens.to_float(); }
+                }
+                curves.push(sum);
+            }
+            cache.models[key] = #{ curves: curves, error: error };
+        }
+        if cache.path != "" {
+            write_json(cache.path, #{ version: 1, fingerprint: cache.fingerprint, models: cache.models });
+        }
+    }
+    let sims = [];
+    for m in models { sims.push(cache.models[tag + m.to_json()]); }
+    #{ cache: cache, sims: sims }
+}
+
+// --- Misfits ---
+
+// The RMS force difference [N] between the measured mean of `set` ("fit", "held" or "all") and a
+// simulation over every group that has curves in that set; failed_misfit() for a failed simulation,
+// () where the set is empty.
+fn misfit(problem, sim, set) {
+    if sim.error != "" { return failed_misfit(); }
+    let ss = 0.0;
+    let count = 0;
+    for g in 0..problem.groups.len() {
+        let group = problem.groups[g];
+        let y = if set == "fit" { group.fit_mean } else if set == "held" { group.held_mean }
+                else { group.mean };
+        if y == () { continue; }
+        for i in 0..y.len() {
+            ss += (y[i] - sim.curves[g][i]) ** 2;
+            count += 1;
+        }
+    }
+    if count == 0 { () } else { sqrt(ss / count.to_float()) }
+}
+
+// The points and residuals of `set` against a simulation, group after group.
+fn residuals(problem, sim, set) {
+    let r = [];
+    for g in 0..problem.groups.len() {
+        let group = problem.groups[g];
+        let y = if set == "fit" { group.fit_mean } else if set == "held" { group.held_mean }
+                else { group.mean };
+        if y == () { continue; }
+        let part = [];
+        for i in 0..y.len() { part.push(y[i] - sim.curves[g][i]); }
+        r.push(part);
+    }
+    r
+}
+
+// The residual's correlation length in grid points: the first lag at which its autocorrelation
+// (pooled over the groups) falls below 1/e, at least 1. Specimen scatter is smooth along a curve, so
+// neighbouring residuals are not independent; points / length is the number of independent ones.
+fn correlation_length(parts) {
+    let n = parts[0].len();
+    let c0 = 0.0;
+    for p in parts { for v in p { c0 += v * v; } }
+    if c0 == 0.0 { return 1; }
+    for lag in 1..n {
+        let c = 0.0;
+        for p in parts { for i in lag..p.len() { c += p[i] * p[i - lag]; } }
+        if c / c0 < (-1.0).exp() { return lag; }
+    }
+    n
+}
