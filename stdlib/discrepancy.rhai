@@ -508,7 +508,8 @@ fn small_case() {
 // fit, `scan` values of its parameters at three moduli about the base optimum then Nelder–Mead
 // over all its coordinates, within `effect_evaluations`; `effects` tried and their fit `ranges`
 // (group_fit::fit_ranges()); the simulations' `sample_spacing`, `dt_safety`, `stop_fraction`;
-// `z`: the significance a held-out improvement needs; `bic`: the BIC drop that names an effect
+// `z`: the significance a held-out improvement needs (2.5: a one-sided 5 % shared among the eight
+// effects tried, Bonferroni); `bic`: the BIC drop that names an effect
 // when nothing is held out (6: "strong" on Kass and Raftery's 1995 scale); `checkpoint`: the cache
 // file of simulations ("" for none); `fresh`: ignore it; `report`: a folder for discrepancy.json,
 // report.md and the plots ("" for none).
@@ -519,7 +520,7 @@ fn workflow_defaults() {
         particles: 6, iterations: 4, base_evaluations: 40, scan: 3, effect_evaluations: 24,
         effects: effect_names(), ranges: gf::fit_ranges(),
         sample_spacing: 2.0e-6, dt_safety: 0.1, stop_fraction: 0.08,
-        z: 2.0, bic: 6.0, checkpoint: "", fresh: false, report: ""
+        z: 2.5, bic: 6.0, checkpoint: "", fresh: false, report: ""
     }
 }
 
@@ -546,8 +547,8 @@ private fn workflow_options(opts) {
     if o.points < 8 {
         throw `discrepancy::run: ``points`` = ${o.points}: at least 8`;
     }
-    if o.effect_evaluations <= 3 * o.scan {
-        throw `discrepancy::run: ``effect_evaluations`` = ${o.effect_evaluations} must exceed 3 × ``scan`` = ${3 * o.scan} (the scan's tests)`;
+    if o.effect_evaluations <= 3 * o.scan + 1 {
+        throw `discrepancy::run: ``effect_evaluations`` = ${o.effect_evaluations} must exceed 3 × ``scan`` + 1 = ${3 * o.scan + 1} (the scan's tests)`;
     }
     o
 }
@@ -613,22 +614,25 @@ private fn gap_of(problem, sim, specimens) {
 }
 
 // The held-out comparison of two simulations a and b: the drop of the held-out mean square from a
-// to b, and its z-score against the held-out specimens' scatter. With held-out mean h = μ + ε,
-// ms_a − ms_b = mean((b − a)(2μ − a − b)) + 2·mean((b − a)·ε), and the noise term has a standard
-// deviation of about 2·√mean((b − a)²σ²)·√(L / n) for σ the standard error of the held-out mean
-// and n / L independent points (L the correlation length).
-private fn held_out_z(problem, a, b, length) {
+// to b, and its z-score against the specimen scatter. With held-out mean h = μ + ε and simulated
+// means carrying their own specimens' error, ms_a − ms_b = mean((b − a)(2μ − a − b)) +
+// 2·mean((b − a)·ε'), and the noise term has a standard deviation of about
+// 2·√mean((b − a)²σ²)·√(L / n), for σ² = sd²·(1 / m_held + 1 / specimens) (the held-out mean's
+// scatter and the simulated one's: a model that moves its specimens, as size_spread does, or that
+// bends the curve towards its own specimens' error, must not count as better) and n / L
+// independent points (L the correlation length).
+private fn held_out_z(problem, a, b, length, specimens) {
     let drop = 0.0;
     let noise = 0.0;
     let n = 0;
     for g in 0..problem.groups.len() {
         let group = problem.groups[g];
         if group.held_mean == () { continue; }
-        let m = group.held.len().to_float();
+        let share = 1.0 / group.held.len().to_float() + 1.0 / specimens.to_float();
         for i in 0..group.grid.len() {
             let h = group.held_mean[i];
             drop += (h - a.curves[g][i]) ** 2 - (h - b.curves[g][i]) ** 2;
-            noise += (b.curves[g][i] - a.curves[g][i]) ** 2 * group.sd[i] ** 2 / m;
+            noise += (b.curves[g][i] - a.curves[g][i]) ** 2 * group.sd[i] ** 2 * share;
             n += 1;
         }
     }
@@ -643,16 +647,18 @@ private fn bic(fit_rms, k, n_eff) {
     n_eff * (fit_rms * fit_rms).max(1.0e-300).ln() + k.to_float() * n_eff.ln()
 }
 
-// One effect fitted from the base optimum. The effect's parameters are scanned at `scan` values
-// (along the diagonal of their box) each with Young's modulus at the base value and at 1.5 times
-// above and below it (an effect that stiffens or softens the agglomerate is otherwise masked by the
+// One effect fitted from the base optimum. The effect's parameters are scanned at their weakest
+// (with the base's parameters: nearly the base model) and at `scan` values along the diagonal of
+// their box, each with Young's modulus at the base value and at 1.5 times above and below it (an effect that stiffens or softens the agglomerate is otherwise masked by the
 // base fit's modulus, which absorbed it), then Nelder–Mead runs over all coordinates from the best
 // scanned point. `misfit_of` and `simulate_at` are the workflow's closures over its cache.
 private fn fit_effect(misfit_of, simulate_at, problem, o, effect, base) {
     let spec = gf::coordinates(o.bounds, effect, o.ranges,
                                gf::bond_strength(base.model, problem.groups[0].rig.primary_diameter));
     let extra = spec.len() - 2;
-    let points = [];
+    let weakest = base.x;
+    for j in 2..spec.len() { weakest.push(spec[j].weakest); }
+    let points = [weakest];
     for k in 0..o.scan {
         let t = (k + 1).to_float() / (o.scan + 1).to_float();
         for factor in [1.0, 1.5, 1.0 / 1.5] {
@@ -740,6 +746,7 @@ private fn separating(simulate_at, problem, a, b) {
 // workflow_defaults(). Returns the map written to discrepancy.json.
 fn run(dir, opts) {
     let o = workflow_options(opts);
+    if o.report != "" { create_dir(o.report); }
     let data = read_data(dir);
     let problem = gf::problem(data, o);
     let cache = gf::cache(problem, o, o.checkpoint, o.fresh);
@@ -763,9 +770,28 @@ fn run(dir, opts) {
     progress("1/5 base fit", total, total);
     let base = #{ effect: "", spec: spec0, x: fit0.x, model: gf::model_at(spec0, fit0.x), k: 2,
                   evaluations: fit0.evaluations };
+
+    // 3. Each effect, from the base optimum.
+    let fits = [];
+    for effect in o.effects { fits.push(fit_effect(misfit_of, simulate_at, problem, o, effect, base)); }
+    // An effect's fit also moves E and ε_break: where that alone fits better than the base
+    // optimum, the base was not at its optimum, and comparing against it would credit the effect
+    // with the base's own improvement. The base is re-evaluated at every effect fit's E and
+    // ε_break (one batch), and the best of them becomes the base.
+    let starts = fits.map(|f| [f.x[0], f.x[1]]);
+    let again = misfit_of.call(spec0, starts);
+    let best_f = fit0.f;
+    for k in 0..starts.len() {
+        if again[k] < best_f {
+            best_f = again[k];
+            base.x = starts[k];
+        }
+    }
+    base.model = gf::model_at(spec0, base.x);
+    base.evaluations += starts.len();
     base.sim = simulate_at.call(problem, [base.model])[0];
 
-    // 2. Where it disagrees.
+    // 2. Where it disagrees (against the final base).
     let where = located(problem, base.sim);
     let length = gf::correlation_length(gf::residuals(problem, base.sim, "fit"));
     let n_fit = 0;
@@ -777,16 +803,15 @@ fn run(dir, opts) {
                        bic: bic(gf::misfit(problem, f.sim, "fit"), f.k, n_eff) };
     let base_score = score.call(base);
 
-    // 3. Each effect.
+    // 3, scored: held out and by the information criterion.
     let tried = [];
-    for effect in o.effects {
-        let f = fit_effect(misfit_of, simulate_at, problem, o, effect, base);
+    for f in fits {
         let s = score.call(f);
-        let z = held_out_z(problem, base.sim, f.sim, length);
+        let z = held_out_z(problem, base.sim, f.sim, length, o.specimens);
         let qualifies = if held { z.z >= o.z && s.bic < base_score.bic }
                         else { base_score.bic - s.bic >= o.bic };
-        tried.push(#{ effect: effect, fit: f, score: s, z: z.z, drop: z.drop, qualifies: qualifies });
-        print(`discrepancy: ${effect}: fit ${s.fit} N, held out ${s.held_out} N (z ${z.z}), BIC ${s.bic - base_score.bic} against the base`);
+        tried.push(#{ effect: f.effect, fit: f, score: s, z: z.z, drop: z.drop, qualifies: qualifies });
+        print(`discrepancy: ${f.effect}: fit ${s.fit} N, held out ${s.held_out} N (z ${z.z}), BIC ${s.bic - base_score.bic} against the base`);
     }
     // Best first: by held-out misfit, or by BIC where nothing is held out.
     let key = |t| if held { t.score.held_out } else { t.score.bic };
@@ -806,7 +831,7 @@ fn run(dir, opts) {
         extended = best.fit;
         if candidates.len() > 1 {
             let second = candidates[1];
-            let alike = if held { held_out_z(problem, second.fit.sim, best.fit.sim, length).z < o.z }
+            let alike = if held { held_out_z(problem, second.fit.sim, best.fit.sim, length, o.specimens).z < o.z }
                         else { second.score.bic - best.score.bic < 2.0 };
             if alike {
                 ambiguous_with = [second.effect];
@@ -917,7 +942,7 @@ private fn write_report(folder, problem, r, base, extended) {
         if "not_detectable" in r {
             let u = r.not_detectable;
             text.push(`The closest, ${u.closest}, improves the held-out fit with z = ${number(u.z)}; ` +
-                      `about ${u.replicates_needed ?? "(no improvement:) any number of"} held-out replicates would make that significant (z >= 2).`);
+                      `about ${u.replicates_needed ?? "(no improvement:) any number of"} held-out replicates would make that significant (z >= ${r.settings.z}).`);
         }
     } else {
         text.push(`**Named: ${r.named}** with ${r.extended.effects[r.named]}.`);

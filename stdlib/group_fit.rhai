@@ -17,22 +17,23 @@
 
 import "lf" as lf;
 
-// The ranges in which the workflow fits each effect's parameters: [low, high, scale]; "log"
-// parameters are fitted in ln x. They span each effect from barely there to strong (the effect's
-// "off" value at or beyond the weak end: compliance ∞, rolling 0, plasticity 0.95, viscosity 0,
-// coating stiffening 1, adhesion 0, size_spread 0, wall_friction the base 0.8), within the limits
-// the effect library accepts (viscosity's damping at most 1). adhesion.force is in units of the
-// bond strength E·ε_break·π(d_b/2)² of the base fit.
+// The ranges in which the workflow fits each effect's parameters: [low, high, scale, weakest];
+// "log" parameters are fitted in ln x. They span each effect from barely there to strong, within
+// the limits the effect library accepts (viscosity's damping at most 1); `weakest` is the value
+// nearest the effect's absence (compliance ∞, rolling 0, plasticity 0.95, viscosity 0, coating
+// stiffening 1, adhesion 0, size_spread 0, wall_friction the base 0.8), where an effect's fit
+// starts its scan, so that it can do no worse than the base model it extends. adhesion.force is in
+// units of the bond strength E·ε_break·π(d_b/2)² of the base fit.
 fn fit_ranges() {
     #{
-        compliance: #{ stiffness: [1.0e4, 1.0e7, "log"] },
-        rolling: #{ friction: [0.01, 1.0, "log"] },
-        plasticity: #{ fraction: [0.01, 0.9, "log"] },
-        viscosity: #{ damping: [0.02, 1.0, "log"] },
-        coating: #{ thickness: [0.05, 0.49, "linear"], stiffening: [1.0, 10.0, "log"] },
-        adhesion: #{ force: [0.3, 30.0, "log"] },
-        size_spread: #{ cv: [0.02, 0.3, "linear"] },
-        wall_friction: #{ friction: [0.0, 1.5, "linear"] }
+        compliance: #{ stiffness: [1.0e4, 1.0e7, "log", 1.0e7] },
+        rolling: #{ friction: [0.01, 1.0, "log", 0.01] },
+        plasticity: #{ fraction: [0.01, 0.9, "log", 0.9] },
+        viscosity: #{ damping: [0.02, 1.0, "log", 0.02] },
+        coating: #{ thickness: [0.05, 0.49, "linear", 0.05], stiffening: [1.0, 10.0, "log", 1.0] },
+        adhesion: #{ force: [0.3, 30.0, "log", 0.3] },
+        size_spread: #{ cv: [0.02, 0.3, "linear", 0.02] },
+        wall_friction: #{ friction: [0.0, 1.5, "linear", 0.8] }
     }
 }
 
@@ -131,7 +132,8 @@ fn problem(data, o) {
 // The coordinates of a fit: the base model's free parameters (`bounds`: youngs and
 // breakage_strain [low, high], fitted in ln x), then the parameters of `effect` ("" for none) in
 // its fit range (`ranges`, fit_ranges()) in alphabetical order. `bond_strength` [N] scales
-// adhesion's force range. Returns [#{ name, effect, key, low, high, log }], bounds in coordinates.
+// adhesion's force range. Returns [#{ name, effect, key, low, high, weakest (an effect's
+// parameters only), log }], values in coordinates.
 fn coordinates(bounds, effect, ranges, bond_strength) {
     let spec = [];
     for key in ["youngs", "breakage_strain"] {
@@ -149,11 +151,9 @@ fn coordinates(bounds, effect, ranges, bond_strength) {
             let b = r[key];
             let scale = if effect == "adhesion" && key == "force" { bond_strength } else { 1.0 };
             let log = b[2] == "log";
-            let lo = b[0] * scale;
-            let hi = b[1] * scale;
-            spec.push(#{ name: `${effect}.${key}`, effect: effect, key: key,
-                         low: if log { lo.ln() } else { lo }, high: if log { hi.ln() } else { hi },
-                         log: log });
+            let at = |v| if log { (v * scale).ln() } else { v * scale };
+            spec.push(#{ name: `${effect}.${key}`, effect: effect, key: key, low: at.call(b[0]),
+                         high: at.call(b[1]), weakest: at.call(b[3]), log: log });
         }
     }
     spec
@@ -205,6 +205,9 @@ fn cache(problem, o, path, fresh) {
             throw `discrepancy: the checkpoint ${path} belongs to other data or settings; remove it or run with --set fresh=true`;
         }
         c.models = saved.models;
+    } else if path != "" {
+        // Written at once, so that a folder that cannot take it fails before any simulation.
+        write_json(path, #{ version: 1, fingerprint: c.fingerprint, models: c.models });
     }
     c
 }
