@@ -6,7 +6,7 @@
 //   dembpm script scripts/discrepancy_benchmark.rhai --out OUT [--set levels=2 --set seeds=1 --set nulls=4]
 //
 // Writes OUT/cases/K/ (data, truth.json, the workflow's report and checkpoint) and OUT/case_K.json
-// per case as it finishes (a rerun skips finished cases and resumes the one interrupted), then
+// per case as it finishes (with `error` where its data or workflow failed: left out of the rates) (a rerun skips finished cases and resumes the one interrupted), then
 // OUT/confusion.csv (rows: hidden effect, columns: named), OUT/summary.json and OUT/summary.md:
 // top-1 rate (named = hidden), top-2 rate (hidden among the two best held-out scores), false
 // discoveries on null data, "none" rate on effect data, and the median reduction of the gap beyond
@@ -60,12 +60,28 @@ for n in 0..cases.len() {
         data.ranges = #{};
         data.ranges[c.effect] = magnitudes[c.effect][c.level];
     }
-    let truth = if file_exists(`${folder}/truth.json`) { read_json(`${folder}/truth.json`) }
+    // A case whose data or workflow fails (a simulation that blew up) is recorded with its error
+    // and left out of the rates.
+    let failed = "";
+    let truth = ();
+    let r = ();
+    try {
+        truth = if file_exists(`${folder}/truth.json`) { read_json(`${folder}/truth.json`) }
                 else { let t = d::make_data(`${folder}/data`, data); write_json(`${folder}/truth.json`, t); t };
-    let w = small.workflow;
-    w.checkpoint = `${folder}/checkpoint.json`;
-    w.report = folder;
-    let r = d::run(`${folder}/data`, w);
+        let w = small.workflow;
+        w.checkpoint = `${folder}/checkpoint.json`;
+        w.report = folder;
+        r = d::run(`${folder}/data`, w);
+    } catch (e) {
+        failed = `${e}`;
+    }
+    if failed != "" {
+        print(`case ${n + 1}: failed: ${failed}`);
+        let row = #{ effect: c.effect, level: c.level, seed: c.seed, error: failed };
+        write_json(file, row);
+        results.push(row);
+        continue;
+    }
     let row = #{ effect: c.effect, level: c.level, seed: c.seed, truth: truth.effect_parameters,
                  named: r.named, ambiguous_with: r.ambiguous_with,
                  top2: r.ranking.map(|t| t.effect).extract(0, 2),
@@ -76,7 +92,9 @@ for n in 0..cases.len() {
     results.push(row);
 }
 
-// The confusion table and the rates.
+// The confusion table and the rates, over the cases that ran.
+let failures = results.filter(|r| "error" in r);
+let results = results.filter(|r| !("error" in r));
 let columns = library + ["none"];
 let rows = [];
 for hidden in library + ["none"] {
@@ -95,7 +113,8 @@ let reductions = with_effect.filter(|r| r.named == r.effect && r.beyond_before >
 reductions.sort();
 let median = if reductions.len() == 0 { () } else { reductions[reductions.len() / 2] };
 let summary = #{
-    cases: results.len(), effect_cases: with_effect.len(), null_cases: without.len(),
+    cases: results.len(), failed: failures.map(|r| #{ effect: r.effect, level: r.level, seed: r.seed, error: r.error }),
+    effect_cases: with_effect.len(), null_cases: without.len(),
     top1: rate.call(with_effect, |r| r.named == r.effect),
     top2: rate.call(with_effect, |r| r.top2.contains(r.effect)),
     none_on_effect_data: rate.call(with_effect, |r| r.named == "none"),
@@ -110,6 +129,7 @@ let md = ["| hidden \\ named | " + columns.reduce(|a, c| a + c + " | ", ""),
           "|---|" + columns.reduce(|a, c| a + "---|", "")];
 for row in rows { md.push("| " + row.reduce(|a, v| a + `${v} | `, "")); }
 md.push("");
+for f in failures { md.push(`- failed: ${f.effect} level ${f.level} seed ${f.seed}: ${f.error}`); }
 md.push(`top-1 ${summary.top1}, top-2 ${summary.top2}, "none" on effect data ${summary.none_on_effect_data}, false discoveries on null data ${summary.false_discoveries}, median reduction of the gap beyond the noise ${summary.median_gap_reduction}; ${summary.simulations} simulations, ${summary.seconds} s.`);
 write_text(out("summary.md"), md.reduce(|a, l| a + l + "\n", ""));
 print(md.reduce(|a, l| a + l + "\n", ""));

@@ -985,7 +985,7 @@ private fn write_report(folder, problem, r, base, extended) {
         write_csv(`${folder}/fit_${g}.csv`, ["displacement_m", "measured_N", "base_N", "extended_N"], rows);
         let title = `${group.rig.speed} m/s, ${group.m} curves`;
         curves::force_displacement_plot(`${folder}/fit_${g}`, [measured, before, after],
-                                        ["measured (mean)", "base fit", `with ${r.named}`], title);
+                                        ["measured (mean)", "base fit", `extended (${r.named})`], title);
         let rb = [];
         let ra = [];
         for i in 0..group.grid.len() {
