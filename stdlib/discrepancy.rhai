@@ -714,7 +714,7 @@ private fn conditions(problem) {
 
 // The measurement that tells two fitted effects a and b apart best: each condition simulated with
 // both, their difference against the scatter of the mean of as many replicates as the first group
-// has; the measured conditions for comparison.
+// has (named only where it reaches twice that scatter); the measured conditions for comparison.
 private fn separating(simulate_at, problem, a, b) {
     let first = problem.groups[0];
     let sigma = rms_of(first.sd, 0, first.sd.len()) / sqrt(first.m.to_float());
@@ -735,7 +735,10 @@ private fn separating(simulate_at, problem, a, b) {
         options.push(#{ measurement: c.what, difference: d, ratio: if sigma > 0.0 { d / sigma } else { 0.0 } });
     }
     options.sort(|x, y| if x.ratio > y.ratio { -1 } else if x.ratio < y.ratio { 1 } else { 0 });
-    #{ best: if options.len() > 0 { options[0].measurement } else { "more replicates" },
+    // A measurement separates them only where the fits differ by twice the scatter of the mean.
+    let separates = options.len() > 0 && options[0].ratio >= 2.0;
+    #{ best: if separates { options[0].measurement }
+             else { "none of those tried (plate speed ×4 and ÷4, travel ×1.5): more replicates" },
        measured_difference: now, noise: sigma, options: options }
 }
 

@@ -330,3 +330,32 @@ fn the_benchmark_writes_its_confusion_table_and_resumes_finished_cases() {
     assert!(!again.stdout.contains("case 1/2"), "{}", again.stdout);
     assert_eq!(json(&dir.join("out/summary.json")), summary);
 }
+
+/// Two effects that fit alike: the same effect listed twice fits identically, and with every effect
+/// let through (`bic` = −1e9 on a single curve) the workflow reports the pair as ambiguous and
+/// simulates the candidate measurements; none separates identical fits.
+#[test]
+fn effects_that_fit_alike_are_reported_as_ambiguous_with_the_measurements_tried() {
+    let dir = scratch("discrepancy-ambiguous");
+    let source = r#"import "discrepancy" as d;
+        d::make_data("data", #{ effect: "none", seed: 2, replicates: 1, speeds: [1.0],
+                                diameter: 0.8 * mm, max_displacement: 0.05 * mm });
+        let r = d::run("data", #{ effects: ["rolling", "rolling"], specimens: 1, particles: 2,
+                                  iterations: 2, base_evaluations: 5, scan: 1,
+                                  effect_evaluations: 5, points: 20, bic: -1.0e9, report: out_dir() });"#;
+    let run = script(&dir, "ambiguous.rhai", source, &["--backend", "cpu"]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let r = json(&dir.join("out/discrepancy.json"));
+    assert_eq!(r["named"], "rolling");
+    assert_eq!(r["ambiguous_with"], serde_json::json!(["rolling"]));
+    let s = &r["separating_measurement"];
+    let options = s["options"].as_array().unwrap();
+    assert_eq!(options.len(), 3, "two speeds and a longer travel: {s}");
+    assert!(options.iter().all(|o| o["difference"] == 0.0), "{s}");
+    assert!(
+        s["best"].as_str().unwrap().starts_with("none of those tried"),
+        "{s}"
+    );
+    let report = std::fs::read_to_string(dir.join("out/report.md")).unwrap();
+    assert!(report.contains("fit these data alike"), "{report}");
+}
