@@ -8,7 +8,7 @@
 
 mod cli;
 
-use cli::{binary, dembpm, manifest, scratch, script};
+use cli::{binary, dembpm, manifest, repo, scratch, script};
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -53,15 +53,7 @@ fn workflow_args<'a>(script_path: &'a str, out_name: &'a str) -> Vec<&'a str> {
 }
 
 fn script_path() -> String {
-    let root = binary()
-        .parent()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .to_path_buf();
-    root.join("scripts/discrepancy.rhai").display().to_string()
+    repo().join("scripts/discrepancy.rhai").display().to_string()
 }
 
 fn json(path: &Path) -> serde_json::Value {
@@ -260,15 +252,7 @@ fn bad_input_to_the_workflow_is_refused_with_the_cause() {
 #[test]
 fn the_benchmark_writes_its_confusion_table_and_resumes_finished_cases() {
     let dir = scratch("discrepancy-benchmark");
-    let root = binary()
-        .parent()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .to_path_buf();
-    let path = root
+    let path = repo()
         .join("scripts/discrepancy_benchmark.rhai")
         .display()
         .to_string();
