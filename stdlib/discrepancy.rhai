@@ -396,10 +396,7 @@ fn locate(measured, simulated, n) {
         }
     } else {
         noise_from = "curve";
-        let ss = 0.0;
-        for i in 1..n - 1 { ss += (r[i + 1] - 2.0 * r[i] + r[i - 1]) ** 2; }
-        let sigma = sqrt(ss / (n - 2).to_float() / 6.0);
-        noise.pad(n, sigma);
+        noise.pad(n, gf::curve_noise(r));
     }
     #{ grid: grid, residual: r, noise: noise, noise_from: noise_from,
        regimes: regimes_of(grid, f_meas, r, noise), total_rms: rms_of(r, 0, n) }

@@ -21,8 +21,8 @@ import "lf" as lf;
 // "log" parameters are fitted in ln x. They span each effect from barely there to strong, within
 // the limits the effect library accepts (viscosity's damping at most 1); `weakest` is the value
 // nearest the effect's absence (compliance ∞, rolling 0, plasticity 0.95, viscosity 0, coating
-// stiffening 1, adhesion 0, size_spread 0, wall_friction the base 0.8), where an effect's fit
-// starts its scan, so that it can do no worse than the base model it extends. adhesion.force is in
+// stiffening 1, adhesion 0, size_spread 0, wall_friction the LF plate friction), where an
+// effect's fit starts its scan, so that it can do no worse than the base model it extends. adhesion.force is in
 // units of the bond strength E·ε_break·π(d_b/2)² of the base fit.
 fn fit_ranges() {
     #{
@@ -33,7 +33,7 @@ fn fit_ranges() {
         coating: #{ thickness: [0.05, 0.49, "linear", 0.05], stiffening: [1.0, 10.0, "log", 1.0] },
         adhesion: #{ force: [0.3, 30.0, "log", 0.3] },
         size_spread: #{ cv: [0.02, 0.3, "linear", 0.02] },
-        wall_friction: #{ friction: [0.0, 1.5, "linear", 0.8] }
+        wall_friction: #{ friction: [0.0, 1.5, "linear", lf::parameters().friction_plate] }
     }
 }
 
@@ -53,8 +53,9 @@ private fn mean_of(ys, rows) {
     sum.map(|v| v / rows.len().to_float())
 }
 
-// The noise of a lone curve on the grid, from its high-frequency part: sd(second differences) / √6.
-private fn curve_noise(y) {
+// The noise of a lone curve (or residual) on a grid, from its high-frequency part:
+// sd(second differences) / √6, since for white noise a second difference has variance 6σ².
+fn curve_noise(y) {
     let ss = 0.0;
     for i in 1..y.len() - 1 { ss += (y[i + 1] - 2.0 * y[i] + y[i - 1]) ** 2; }
     sqrt(ss / (y.len() - 2).to_float() / 6.0)
@@ -279,6 +280,11 @@ fn simulate(cache, problem, o, models) {
 
 // --- Misfits ---
 
+// The measured mean of a group's curves in `set` ("fit", "held" or "all"; () where it has none).
+private fn set_mean(group, set) {
+    if set == "fit" { group.fit_mean } else if set == "held" { group.held_mean } else { group.mean }
+}
+
 // The RMS force difference [N] between the measured mean of `set` ("fit", "held" or "all") and a
 // simulation over every group that has curves in that set; failed_misfit() for a failed simulation,
 // () where the set is empty.
@@ -288,8 +294,7 @@ fn misfit(problem, sim, set) {
     let count = 0;
     for g in 0..problem.groups.len() {
         let group = problem.groups[g];
-        let y = if set == "fit" { group.fit_mean } else if set == "held" { group.held_mean }
-                else { group.mean };
+        let y = set_mean(group, set);
         if y == () { continue; }
         for i in 0..y.len() {
             ss += (y[i] - sim.curves[g][i]) ** 2;
@@ -304,8 +309,7 @@ fn residuals(problem, sim, set) {
     let r = [];
     for g in 0..problem.groups.len() {
         let group = problem.groups[g];
-        let y = if set == "fit" { group.fit_mean } else if set == "held" { group.held_mean }
-                else { group.mean };
+        let y = set_mean(group, set);
         if y == () { continue; }
         let part = [];
         for i in 0..y.len() { part.push(y[i] - sim.curves[g][i]); }
