@@ -342,23 +342,9 @@ fn sensitivity_ranks_a_parameter_without_effect_last() {
     );
 }
 
-/// A stand-in for the measured curve, built like ../shared/data/spt_mean_2.0-2.5mm.csv but for a
-/// small particle: F = 3 N·(0.4 s^1.5 + 0.6 s), s = x / 0.04 mm, then a drop to 0.2 N.
+/// A small particle's curve: 3 N at 0.04 mm, then 0.2 N.
 fn measured_curve(dir: &Path) -> std::path::PathBuf {
-    let mut text = String::from("displacement_m,force_N\n");
-    for k in 0..=12 {
-        let x = k as f64 * 5.0e-6;
-        let s = x / 0.04e-3;
-        let f = if s <= 1.0 {
-            3.0 * (0.4 * s.powf(1.5) + 0.6 * s)
-        } else {
-            0.2
-        };
-        text.push_str(&format!("{x:e},{f}\n"));
-    }
-    let path = dir.join("measured.csv");
-    std::fs::write(&path, text).unwrap();
-    path
+    cli::measured_curve(dir, 3.0, 0.04e-3, 0.2, 13)
 }
 
 fn small_calibration(data: &str) -> Vec<&str> {

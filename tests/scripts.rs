@@ -74,23 +74,9 @@ fn small_settings(name: &str) -> Option<&'static [&'static str]> {
     }
 }
 
-/// A stand-in for a measured curve, built like ../shared/data/spt_mean_2.0-2.5mm.csv: a loading
-/// branch F = 13 N·(0.4 s^1.5 + 0.6 s), s = x / 0.3 mm, then a drop to 0.8 N.
+/// The papers' 2.0–2.5 mm curve in shape: 13 N at 0.3 mm, then 0.8 N.
 fn measured_curve(dir: &Path) -> std::path::PathBuf {
-    let mut text = String::from("displacement_m,force_N\n");
-    for k in 0..=70 {
-        let x = k as f64 * 5.0e-6;
-        let s = x / 0.3e-3;
-        let f = if s <= 1.0 {
-            13.0 * (0.4 * s.powf(1.5) + 0.6 * s)
-        } else {
-            0.8
-        };
-        text.push_str(&format!("{x:e},{f}\n"));
-    }
-    let path = dir.join("measured.csv");
-    std::fs::write(&path, text).unwrap();
-    path
+    cli::measured_curve(dir, 13.0, 0.3e-3, 0.8, 71)
 }
 
 fn run_small(name: &str, dir: &Path) -> cli::Output {

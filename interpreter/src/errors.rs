@@ -39,12 +39,16 @@ pub fn bare_message(e: &EvalAltResult) -> String {
 /// Runs a library call and turns a panic inside it into a script error too, so that no panic ever
 /// ends a user's session: the error carries the line of the call like any other.
 pub fn guarded<T>(call: impl FnOnce() -> ScriptResult<T>) -> ScriptResult<T> {
-    catch_unwind(AssertUnwindSafe(call)).unwrap_or_else(|payload| {
-        Err(script_error(format!(
-            "internal error: {} (this is a bug, please report it with the script)",
-            panic_message(payload.as_ref())
-        )))
-    })
+    catch_unwind(AssertUnwindSafe(call))
+        .unwrap_or_else(|payload| Err(script_error(internal_error(payload.as_ref()))))
+}
+
+/// What a user is told of a panic: a bug, with the panic's text.
+pub fn internal_error(payload: &(dyn Any + Send)) -> String {
+    format!(
+        "internal error: {} (this is a bug, please report it with the script)",
+        panic_message(payload)
+    )
 }
 
 /// The text of a panic payload (`panic!` gives a `&str` or a `String`).

@@ -1,5 +1,7 @@
 //! `dembpm info`: what this build can run on; `dembpm info --effects`: the effect library.
 
+use crate::backend::BackendKind;
+use crate::cluster::{self, RankPlace};
 use dembpm_solver::effects::EFFECTS;
 use dembpm_solver::gpu::list_adapters;
 use dembpm_solver::model::params::{Fallback, Param};
@@ -31,7 +33,32 @@ pub fn run(args: &InfoArgs) -> Result<(), String> {
         };
         println!("  gpu: {a}{note}");
     }
+    print!("{}", mpi_text(cluster::places(BackendKind::Auto)));
     Ok(())
+}
+
+/// Whether MPI is built in and, in a launched job, where each rank runs (with the backend `auto`
+/// opens there).
+fn mpi_text(places: Option<Vec<RankPlace>>) -> String {
+    let Some(places) = places else {
+        return if cluster::BUILT_IN {
+            "mpi: built in; not started by mpirun or srun, so one process\n".into()
+        } else {
+            "mpi: not built in (cargo build --release -p dembpm --features mpi)\n".into()
+        };
+    };
+    let mut s = format!(
+        "mpi: {} ranks; batches of runs are spread over them\n",
+        places.len()
+    );
+    for p in &places {
+        let adapter = p.adapter.as_ref().map_or(String::new(), |a| format!(" ({a})"));
+        s += &format!(
+            "  rank {} on {} (local rank {} of {}): {} thread(s), backend {}{adapter}\n",
+            p.rank, p.host, p.local_rank, p.local_ranks, p.cpu_threads, p.backend
+        );
+    }
+    s
 }
 
 fn param_line(p: &Param) -> String {

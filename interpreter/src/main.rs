@@ -5,6 +5,7 @@
 mod api;
 mod backend;
 mod bench;
+mod cluster;
 mod context;
 mod curve;
 mod engine;
@@ -41,7 +42,7 @@ enum Command {
     Repl(repl::ReplArgs),
     /// Version, backends and the GPU adapters found; `--effects` lists the effect library.
     Info(info::InfoArgs),
-    /// Throughput and memory figures (cases: contacts, bonds, spt, batch, mpt-scale).
+    /// Throughput and memory figures (cases: contacts, bonds, spt, batch, spread, mpt-scale).
     Bench(bench::BenchArgs),
 }
 
@@ -77,12 +78,16 @@ fn give_vulkan_a_runtime_dir() {
 fn main() -> ExitCode {
     give_vulkan_a_runtime_dir();
     let cli = Cli::parse();
+    if let cluster::Role::Served(code) = cluster::join() {
+        return code;
+    }
     let result = match cli.command {
         Command::Script(args) => quiet_panics(|| run::run(&args)),
         Command::Repl(args) => quiet_panics(|| repl::run(&args)),
         Command::Info(args) => info::run(&args).map_err(Failure::Run),
         Command::Bench(args) => bench::run(&args).map_err(Failure::Run),
     };
+    cluster::finish();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Usage(message)) => {

@@ -3,7 +3,7 @@
 use crate::backend::{self, BackendKind};
 use crate::context::RunContext;
 use crate::errors::{describe, guarded};
-use crate::{engine, stdlib, Failure};
+use crate::{cluster, engine, stdlib, Failure};
 use dembpm_solver::output::manifest::Manifest;
 use rhai::{Dynamic, Engine, EvalAltResult, Map, Scope};
 use std::path::{Path, PathBuf};
@@ -105,6 +105,10 @@ pub fn start_manifest(kind: BackendKind) -> Result<Manifest, Failure> {
     manifest
         .extra
         .insert("cpu_threads".into(), rayon::current_num_threads().into());
+    if let Some(places) = cluster::places(kind) {
+        let places = serde_json::to_value(places).map_err(|e| Failure::Run(e.to_string()))?;
+        manifest.extra.insert("mpi_ranks".into(), places);
+    }
     Ok(manifest)
 }
 
@@ -125,6 +129,9 @@ pub fn finish(
     out_dir: &Path,
 ) -> Result<(), Failure> {
     run.fill(&mut manifest);
+    if let Some(dealt) = cluster::dealt() {
+        manifest.extra.insert("mpi_runs_per_rank".into(), dealt.into());
+    }
     if let Some(m) = &error {
         manifest.extra.insert("error".into(), m.clone().into());
     }

@@ -72,7 +72,7 @@ impl Backend for GpuBackend {
 }
 
 /// Which backend a run asks for.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+#[derive(Copy, Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum BackendKind {
     Cpu,
     /// Any GPU adapter, a software one included; an error if there is none.

@@ -1,9 +1,10 @@
 //! The one error type of the solver. Every message names what was wrong and, for blow-ups, the
 //! likely cause, so the interpreter can show it to a user unchanged.
 
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error, Clone, PartialEq, Serialize, Deserialize)]
 pub enum SolverError {
     /// A parameter out of its valid range: names the key and the offending value.
     #[error("invalid value for `{key}`: {value} ({reason})")]

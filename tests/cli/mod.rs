@@ -132,3 +132,23 @@ pub fn manifest(out_dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(out_dir.join("manifest.json")).expect("the run wrote a manifest");
     serde_json::from_str(&text).expect("the manifest is JSON")
 }
+
+/// A stand-in for a measured curve, built like ../shared/data/spt_mean_2.0-2.5mm.csv: every 5 µm
+/// over `points` points, a loading branch F = peak·(0.4 s^1.5 + 0.6 s) with s = x / reach, then
+/// the broken particle's `after` force. Written as `dir/measured.csv`.
+pub fn measured_curve(dir: &Path, peak: f64, reach: f64, after: f64, points: usize) -> PathBuf {
+    let mut text = String::from("displacement_m,force_N\n");
+    for k in 0..points {
+        let x = k as f64 * 5.0e-6;
+        let s = x / reach;
+        let f = if s <= 1.0 {
+            peak * (0.4 * s.powf(1.5) + 0.6 * s)
+        } else {
+            after
+        };
+        text.push_str(&format!("{x:e},{f}\n"));
+    }
+    let path = dir.join("measured.csv");
+    std::fs::write(&path, text).unwrap();
+    path
+}

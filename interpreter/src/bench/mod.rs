@@ -52,7 +52,8 @@ pub struct BenchArgs {
     /// runs the CPU and, if there is one, a GPU adapter).
     #[arg(long)]
     pub backend: Option<String>,
-    /// Agglomerates of the mpt-scale beds (default 2306, the papers' count).
+    /// Agglomerates of the mpt-scale beds (default 2306, the papers' count); scenes of the spread
+    /// batch (default 16).
     #[arg(long)]
     pub count: Option<usize>,
 }
@@ -115,6 +116,10 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                 }
                 continue;
             }
+            "spread" => {
+                spt::run_spread_case(args, args.count.unwrap_or(16))?.print(args.json);
+                continue;
+            }
             "mpt-scale" => {
                 for model in [PaperModel::Lf228, PaperModel::Hf228] {
                     for figures in mpt_scale::run(args, model)? {
@@ -131,7 +136,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                 "bonds" | "bonded-lattice" => bonds::run(args, n)?,
                 other => {
                     return Err(format!(
-                    "unknown bench case `{other}` (known: contacts, bonds, spt, spt-lf, batch, mpt-scale)"
+                    "unknown bench case `{other}` (known: contacts, bonds, spt, spt-lf, batch, spread, mpt-scale)"
                 ))
                 }
             };

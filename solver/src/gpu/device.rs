@@ -5,6 +5,7 @@
 //! more than eight arrays each.
 
 use crate::error::SolverError;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// What `dembpm info` shows about one adapter.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -42,6 +43,15 @@ fn summary(info: &wgpu::AdapterInfo) -> AdapterSummary {
             .join(" "),
         software: info.device_type == wgpu::DeviceType::Cpu,
     }
+}
+
+/// Which of several equally good adapters this process opens (the slot modulo their count).
+/// Processes that share a node, such as MPI ranks, set their rank on the node here so that they
+/// spread over its GPUs instead of all opening the first.
+static ADAPTER_SLOT: AtomicUsize = AtomicUsize::new(0);
+
+pub fn set_adapter_slot(slot: usize) {
+    ADAPTER_SLOT.store(slot, Ordering::Relaxed);
 }
 
 /// Which adapters the backend may use.
@@ -82,6 +92,16 @@ fn rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
     (kind, api)
 }
 
+/// The adapter of `slot` among `admitted` (best first): the slot, modulo their count, among those
+/// as good as the best one (a node's identical GPUs), so that a lesser adapter is never taken
+/// while a better one exists.
+fn pick_for_slot<T>(mut admitted: Vec<T>, rank: impl Fn(&T) -> (u8, u8), slot: usize) -> Option<T> {
+    let best = rank(admitted.first()?);
+    admitted.retain(|a| rank(a) == best);
+    let n = admitted.len();
+    Some(admitted.swap_remove(slot % n))
+}
+
 /// Every adapter that can run the compute passes, best first.
 pub fn list_adapters() -> Vec<AdapterSummary> {
     let mut found: Vec<wgpu::Adapter> =
@@ -112,9 +132,17 @@ impl GpuDevice {
                 .collect();
         adapters.sort_by_key(|a| rank(&a.get_info()));
         let all: Vec<AdapterSummary> = adapters.iter().map(|a| summary(&a.get_info())).collect();
-        let chosen = adapters.into_iter().find(|a| {
-            preference == AdapterPreference::Any || a.get_info().device_type != wgpu::DeviceType::Cpu
-        });
+        let admitted: Vec<wgpu::Adapter> = adapters
+            .into_iter()
+            .filter(|a| {
+                preference == AdapterPreference::Any || a.get_info().device_type != wgpu::DeviceType::Cpu
+            })
+            .collect();
+        let chosen = pick_for_slot(
+            admitted,
+            |a| rank(&a.get_info()),
+            ADAPTER_SLOT.load(Ordering::Relaxed),
+        );
         let Some(adapter) = chosen else {
             return Err(SolverError::Gpu(if all.is_empty() {
                 "no GPU adapter found (no Vulkan, Metal, DX12 or GL driver with compute shaders); \
@@ -163,5 +191,29 @@ impl GpuDevice {
             (None, None) => Ok(out),
             (Some(e), _) | (None, Some(e)) => Err(SolverError::Gpu(format!("{what}: {e}"))),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pick_for_slot;
+
+    #[test]
+    fn slots_take_the_best_adapters_in_turn() {
+        // Two discrete GPUs (rank (0, 0)) and a software adapter (4, 0), best first.
+        let adapters = || vec![("gpu0", (0, 0)), ("gpu1", (0, 0)), ("lavapipe", (4, 0))];
+        let name = |slot| pick_for_slot(adapters(), |a| a.1, slot).map(|a| a.0);
+        assert_eq!(name(0), Some("gpu0"));
+        assert_eq!(name(1), Some("gpu1"));
+        assert_eq!(
+            name(2),
+            Some("gpu0"),
+            "a third rank shares the first GPU, not the software one"
+        );
+        assert_eq!(
+            pick_for_slot(vec![("lavapipe", (4, 0))], |a| a.1, 5).map(|a| a.0),
+            Some("lavapipe")
+        );
+        assert_eq!(pick_for_slot(Vec::<(&str, (u8, u8))>::new(), |a| a.1, 0), None);
     }
 }

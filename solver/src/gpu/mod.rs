@@ -30,7 +30,7 @@ mod scan;
 pub mod shader;
 mod state;
 
-pub use device::{list_adapters, AdapterPreference, AdapterSummary, GpuDevice};
+pub use device::{list_adapters, set_adapter_slot, AdapterPreference, AdapterSummary, GpuDevice};
 
 use crate::error::SolverError;
 use crate::health;

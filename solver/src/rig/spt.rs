@@ -14,7 +14,7 @@ use crate::error::{non_negative, positive, SolverError};
 use crate::model::timestep;
 use crate::scene::{MaterialId, Scene, WallId, WallShape};
 use glam::DVec3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Above this inertia number the test is no longer quasi-static (rigs.md).
 pub const QUASI_STATIC_LIMIT: f64 = 1.0e-3;
@@ -45,7 +45,7 @@ pub fn plate_mass(stiffness: f64, youngs: f64, d: f64, speed: f64, dt: f64, spac
     inertia.max(stable)
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SptConfig {
     /// Upper plate speed [m/s].
     pub speed: f64,
@@ -112,7 +112,7 @@ impl SptConfig {
     }
 }
 
-#[derive(Copy, Clone, Debug, PartialEq, Serialize)]
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SptSample {
     pub time: f64,
     /// Plate displacement since first contact [m].
@@ -125,13 +125,13 @@ pub struct SptSample {
     pub microcracks: u64,
 }
 
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StopReason {
     MaxDisplacement,
     ForceDrop,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SptResult {
     pub samples: Vec<SptSample>,
     pub breakage_force: f64,
@@ -154,7 +154,7 @@ pub struct SptResult {
 }
 
 /// A running SPT: the scene plus what the rig tracks between samples.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SptRun {
     pub scene: Scene,
     pub config: SptConfig,

@@ -65,7 +65,7 @@ pub struct BreakRecord {
     pub ratio: f64,
 }
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Bonds {
     pub a: Vec<u32>,
     pub b: Vec<u32>,

@@ -6,8 +6,9 @@
 //! the result independent of the thread count (no racy accumulation) and needs no float atomics.
 
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct PairList {
     /// CSR offsets by lower particle index, len = particles + 1.
     pub offsets: Vec<u32>,
@@ -41,7 +42,7 @@ impl PairList {
 }
 
 /// Particle–wall candidates, sorted by particle then wall, with the same CSR gather by particle.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct WallList {
     pub offsets: Vec<u32>,
     pub particle: Vec<u32>,
@@ -65,7 +66,7 @@ impl WallList {
 }
 
 /// All contact state of a scene plus what the rebuild criterion needs.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Contacts {
     pub pairs: PairList,
     pub walls: WallList,

@@ -24,8 +24,9 @@ pub use walls::{Wall, WallMotion, WallShape};
 use crate::effects::Effects;
 use crate::error::{positive, SolverError};
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Scene {
     pub materials: Vec<Material>,
     pub interactions: PairTable,

@@ -1,8 +1,9 @@
 //! Scene-wide switches and numerical settings.
 
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Options {
     pub gravity: DVec3,
     /// Time step Δt [s]; `None` until set (the advisor proposes one).

@@ -3,8 +3,9 @@
 
 use super::ids::MaterialId;
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Particles {
     /// Centre position x [m].
     pub position: Vec<DVec3>,

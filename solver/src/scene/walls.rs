@@ -5,8 +5,9 @@
 use super::ids::MaterialId;
 use crate::error::{finite, positive, SolverError};
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum WallShape {
     /// A plane through `point` with unit `normal` facing the particles; `radius` bounds it to a disk.
     Plate {
@@ -23,7 +24,7 @@ pub enum WallShape {
     },
 }
 
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum WallMotion {
     /// The wall moves at its `velocity`.
     Prescribed,
@@ -43,7 +44,7 @@ pub enum WallMotion {
     },
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Wall {
     pub shape: WallShape,
     pub material: MaterialId,

@@ -5,6 +5,7 @@
 
 use super::{curve_of, prepare, Frames, SHARED_KEYS};
 use crate::backend::{self, BackendKind};
+use crate::cluster;
 use crate::context::RunContext;
 use crate::errors::{bare_message, guarded, script_error, OrScript, ScriptResult};
 use crate::options::{shown, OptionMap};
@@ -84,36 +85,59 @@ fn run_all(
         [one] => one.frames.take().map(|f| (f, one.run.top.index())),
         _ => None,
     };
-    let mut runs: Vec<SptRun> = setups.into_iter().map(|s| s.run).collect();
-    let count = runs.len();
+    let runs: Vec<SptRun> = setups.into_iter().map(|s| s.run).collect();
     let total_um = runs.iter().map(|r| r.config.max_displacement).fold(0.0, f64::max) * 1e6;
     let mut progress = Progress::new("spt", total_um.ceil() as u64);
-    let status = guarded(|| {
-        backend::with(kind, |backend| {
-            let mut advance = |scenes: &mut [Scene], steps: u64| {
-                let mut results = backend::advance_each(backend, scenes, steps);
-                if let (Some((f, top)), [scene], [result]) =
-                    (frames.as_mut(), &*scenes, results.as_mut_slice())
-                {
-                    if result.is_ok() {
-                        // The upper plate moves along −z: its travel is the progress.
-                        *result = f.write_if_due(&run, scene, -scene.walls[*top].displacement.z);
-                    }
-                }
-                results
-            };
+    guarded(|| {
+        let mut here = |mut share: Vec<SptRun>| {
+            let count = share.len();
             let mut report = |done: usize, reached: f64| {
                 progress.set((reached * 1e6) as u64, || format!("{done}/{count} runs done"));
             };
-            Ok(run_batch(&mut runs, &mut advance, &mut report))
-        })
-        .or_script()
-    })?;
-    Ok(runs
-        .iter()
-        .zip(status)
-        .map(|(r, s)| s.map(|()| r.result()))
-        .collect())
+            let run = &run;
+            let mut hook = frames.as_mut().map(|(f, top)| {
+                // The upper plate moves along −z: its travel is the progress.
+                move |scene: &Scene| f.write_if_due(run, scene, -scene.walls[*top].displacement.z)
+            });
+            solve(
+                kind,
+                &mut share,
+                hook.as_mut().map(|h| h as &mut FrameHook),
+                &mut report,
+            )
+        };
+        cluster::spread(kind, runs, &mut here).or_script()
+    })
+}
+
+/// Called after every advance of a batch of one, with its scene.
+pub type FrameHook<'a> = dyn FnMut(&Scene) -> Result<(), SolverError> + 'a;
+
+/// Runs `runs` to their end on this process's backend of `kind`, one result per run; `report`
+/// hears the finished runs and the largest displacement reached.
+pub fn solve(
+    kind: BackendKind,
+    runs: &mut [SptRun],
+    mut frames: Option<&mut FrameHook>,
+    report: &mut dyn FnMut(usize, f64),
+) -> Result<Vec<Result<SptResult, SolverError>>, SolverError> {
+    backend::with(kind, |backend| {
+        let mut advance = |scenes: &mut [Scene], steps: u64| {
+            let mut results = backend::advance_each(backend, scenes, steps);
+            if let (Some(hook), [scene], [result]) = (frames.as_mut(), &*scenes, results.as_mut_slice()) {
+                if result.is_ok() {
+                    *result = hook(scene);
+                }
+            }
+            results
+        };
+        let status = run_batch(runs, &mut advance, report);
+        Ok(runs
+            .iter()
+            .zip(status)
+            .map(|(r, s)| s.map(|()| r.result()))
+            .collect())
+    })
 }
 
 /// A curve of the samples against the displacement since first contact.
