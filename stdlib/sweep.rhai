@@ -97,7 +97,7 @@ private fn finished(rows, sets, names, file) {
 }
 
 private fn settings(opts) {
-    let known = ["file", "outputs", "batch", "stop_after"];
+    let known = ["file", "outputs", "batch", "stop_after", "failed"];
     for key in opts.keys() {
         if !known.contains(key) {
             throw `sweep::run: unknown key ``${key}`` (known keys: ${known})`;
@@ -107,11 +107,44 @@ private fn settings(opts) {
         throw "sweep::run: ``outputs`` must name the result keys to record, e.g. [\"breakage_force\"]";
     }
     let o = #{ file: opts.file ?? "", outputs: opts.outputs, batch: opts.batch ?? 8,
-               stop_after: opts.stop_after ?? -1 };
+               stop_after: opts.stop_after ?? -1, failed: opts.failed ?? "retry" };
     if type_of(o.batch) != "i64" || o.batch < 1 {
         throw `sweep::run: ``batch`` must be a whole number >= 1, got ${o.batch}`;
     }
+    if o.failed != "retry" && o.failed != "skip" {
+        throw `sweep::run: ``failed`` must be "retry" or "skip", got ${o.failed}`;
+    }
     o
+}
+
+// Where the failed runs of the sweep written to `file` are recorded: sweep.csv → sweep_failed.json.
+private fn failures_file(file) {
+    let stem = if file.ends_with(".csv") { file.sub_string(0, file.len() - 4) } else { file };
+    `${stem}_failed.json`
+}
+
+// The failures recorded by an earlier call (set index as text → error message), checked against
+// this list of sets.
+private fn recorded_failures(path, sets) {
+    if path == "" || !file_exists(path) { return #{}; }
+    let failed = read_json(path);
+    if type_of(failed) != "map" {
+        throw `sweep::run: ${path} must hold a map of set index to error, got ${failed}`;
+    }
+    for k in failed.keys() {
+        let i = parse_int(k);
+        if i < 0 || i >= sets.len() {
+            throw `sweep::run: ${path} records a failure of set ${k} that this list of ${sets.len()} sets cannot have; remove the file or choose another`;
+        }
+    }
+    failed
+}
+
+// The error of a failed run, or () for a result.
+private fn failure(result) {
+    if type_of(result) != "map" { `the runner returned ${result}, not a map` }
+    else if "error" in result { result.error }
+    else { () }
 }
 
 // A value a run did not give: NaN, as the CSV file stores it.
@@ -129,19 +162,22 @@ private fn run_batch(runner, sets, indices) {
         throw `sweep::run: the runner must return one result per set (${batch.len()}), got ${results}`;
     }
     for k in 0..results.len() {
-        if type_of(results[k]) == "map" && "error" in results[k] {
-            print(`sweep::run: set ${indices[k]} failed: ${results[k].error}`);
-        }
+        let why = failure(results[k]);
+        if why != () { print(`sweep::run: set ${indices[k]} failed: ${why}`); }
     }
     results
 }
 
 // Runs every set of `sets` through `runner` in batches and returns one map per set (index,
-// parameters, outputs as floats; NaN where a run gave no value), in the order of `sets`.
+// parameters, outputs as floats; NaN where a run gave no value), in the order of `sets`. A set
+// whose run failed (its result holds `error`) has NaN outputs and the `error`.
 // Options: outputs (required: the result keys recorded), file (CSV; rows already there are not
 // run again), batch (sets per runner call, 8; batch k holds sets k·batch … (k+1)·batch − 1),
-// stop_after (stop once this many new rows are written, at the end of a batch: a planned
-// interruption; the result then holds the finished rows only).
+// stop_after (stop once this many new runs are done, at the end of a batch: a planned
+// interruption; the result then holds the finished sets only), failed ("retry", the default:
+// a set that failed in an earlier call runs again; "skip": it stays failed).
+// A failed run is never written to `file`: it is recorded with its error in the file's
+// `_failed.json` (sweep.csv → sweep_failed.json), which is removed once no failure is left.
 fn run(sets, runner, opts) {
     let o = settings(opts);
     if sets.len() == 0 { return []; }
@@ -155,6 +191,8 @@ fn run(sets, runner, opts) {
     let file = o.file != "";
     let table = if file { csv_appender(o.file, columns(names, o.outputs)) } else { () };
     let done = finished(if file { table.rows } else { [] }, sets, names, o.file);
+    let failures_path = if file { failures_file(o.file) } else { "" };
+    let failed = recorded_failures(failures_path, sets);
     // Batches are fixed slices of the list, whatever was finished before: a run's samples can
     // depend on its batch companions (a batch samples at its finest interval), so a resumed sweep
     // gets the values of an uninterrupted one only if it runs the same batches.
@@ -163,21 +201,38 @@ fn run(sets, runner, opts) {
         if o.stop_after >= 0 && added >= o.stop_after { break; }
         let indices = [];
         for k in first..(first + o.batch).min(sets.len()) {
-            if !(`${k}` in done) { indices.push(k); }
+            let skipped = o.failed == "skip" && `${k}` in failed;
+            if !(`${k}` in done) && !skipped { indices.push(k); }
         }
         if indices.len() == 0 { continue; }
         let results = run_batch(runner, sets, indices);
+        let before = failed.len();
         for j in 0..indices.len() {
             let k = indices[j];
-            let row = row_of(k, sets[k], names, o.outputs, results[j]);
-            if file { table.add_row(row); }
-            done[`${k}`] = as_stored(row);
+            let why = failure(results[j]);
+            if why == () {
+                let row = row_of(k, sets[k], names, o.outputs, results[j]);
+                if file { table.add_row(row); }
+                done[`${k}`] = as_stored(row);
+                failed.remove(`${k}`);
+            } else {
+                failed[`${k}`] = why;
+            }
             added += 1;
+        }
+        if file && (failed.len() > 0 || before > 0) {
+            if failed.len() > 0 { write_json(failures_path, failed); } else { remove_file(failures_path); }
         }
     }
     let out = [];
     for k in 0..sets.len() {
-        if `${k}` in done { out.push(as_map(done[`${k}`], names, o.outputs)); }
+        if `${k}` in done {
+            out.push(as_map(done[`${k}`], names, o.outputs));
+        } else if `${k}` in failed {
+            let m = as_map(as_stored(row_of(k, sets[k], names, o.outputs, ())), names, o.outputs);
+            m.error = failed[`${k}`];
+            out.push(m);
+        }
     }
     out
 }

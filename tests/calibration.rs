@@ -264,6 +264,91 @@ fn an_interrupted_sweep_resumes_without_losing_or_repeating_rows() {
     );
 }
 
+/// A sweep whose third set fails at run time (its rig has no contact between its materials): the
+/// failure is recorded with its error, never written as a row; the next call retries only it, or
+/// skips it with `failed: "skip"`; once it succeeds its row is written and the record removed.
+#[test]
+fn a_failed_sweep_run_is_recorded_and_retried_not_counted_as_done() {
+    let source = r#"
+        import "sweep" as sweep;
+        let m = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
+        let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
+        let bm = bond_model("elastic", #{ youngs: 502.0 * MPa, poisson: 0.2, tensile_strength: 1.0 * MPa,
+                                          shear_strength: 1.0 * MPa });
+        let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: m, bond: bm });
+        let fix = arg("fix", false);
+        let runner = |batch| {
+            print(`ran ${batch.map(|p| p.speed)}`);
+            run_spt_batch(batch.map(|p| {
+                let o = #{ agglomerate: agg, plate_material: steel, speed: p.speed, max_displacement: 0.01 * mm };
+                if p.contact > 0.5 || fix { o.contact = #{ restitution: 0.5, sliding_friction: 0.5 }; }
+                o
+            }))
+        };
+        let sets = [#{ speed: 1.0, contact: 1.0 }, #{ speed: 1.5, contact: 1.0 }, #{ speed: 2.0, contact: 0.0 }];
+        let rows = sweep::run(sets, runner, #{ outputs: ["breakage_force"], file: out("sweep.csv"),
+                                               failed: arg("failed", "retry") });
+        print(`${rows.len()} sets; failed: ${rows.filter(|r| "error" in r).map(|r| r.index)}`);
+        print(`force of set 2 is NaN: ${rows[2].breakage_force.is_nan}`);
+    "#;
+    let dir = scratch("calibration-sweep-failed");
+    std::fs::write(dir.join("failing.rhai"), source).unwrap();
+    let args = |extra: &[&'static str]| {
+        let mut a = vec!["script", "failing.rhai", "--out", "out", "--backend", "cpu"];
+        a.extend_from_slice(extra);
+        a
+    };
+    let record = dir.join("out/sweep_failed.json");
+
+    let first = dembpm(&args(&[]), &dir, "");
+    assert_eq!(first.code, 0, "{}", first.all());
+    assert!(first.stdout.contains("ran [1.0, 1.5, 2.0]"), "{}", first.stdout);
+    assert!(first.stdout.contains("3 sets; failed: [2]"), "{}", first.stdout);
+    assert!(
+        first.stdout.contains("force of set 2 is NaN: true"),
+        "{}",
+        first.stdout
+    );
+    let rows = data_rows(&dir.join("out/sweep.csv"));
+    assert_eq!(rows.len(), 2, "a failed run is not a row: {rows:?}");
+    let failed = json(&record);
+    assert!(
+        failed["2"]
+            .as_str()
+            .is_some_and(|e| e.contains("no interaction defined")),
+        "{failed}"
+    );
+
+    let retried = dembpm(&args(&[]), &dir, "");
+    assert_eq!(retried.code, 0, "{}", retried.all());
+    assert!(
+        retried.stdout.contains("ran [2.0]"),
+        "only the failed set runs again: {}",
+        retried.stdout
+    );
+    assert!(retried.stdout.contains("failed: [2]"), "{}", retried.stdout);
+
+    let skipped = dembpm(&args(&["--set", "failed=skip"]), &dir, "");
+    assert_eq!(skipped.code, 0, "{}", skipped.all());
+    assert!(
+        !skipped.stdout.contains("ran "),
+        "nothing runs: {}",
+        skipped.stdout
+    );
+    assert!(
+        skipped.stdout.contains("3 sets; failed: [2]"),
+        "{}",
+        skipped.stdout
+    );
+
+    let fixed = dembpm(&args(&["--set", "fix=true"]), &dir, "");
+    assert_eq!(fixed.code, 0, "{}", fixed.all());
+    assert!(fixed.stdout.contains("ran [2.0]"), "{}", fixed.stdout);
+    assert!(fixed.stdout.contains("3 sets; failed: []"), "{}", fixed.stdout);
+    assert_eq!(data_rows(&dir.join("out/sweep.csv")).len(), 3);
+    assert!(!record.exists(), "no failure is left to record");
+}
+
 /// Starts `interrupted.rhai` in `dir`, kills it as soon as its CSV holds `rows` data rows, and returns
 /// how many rows the file kept.
 fn kill_once_rows_exist(dir: &Path, rows: usize) -> usize {

@@ -88,8 +88,8 @@ catalogue! {
         "bond_model(\"microcracking\", #{ youngs: 1.0e9, poisson: 0.3, yield_stress: 1.0e6,\n  weakening: 1.5, breakage_strain: 0.003 });", []
         => ["`weakening`", "1.5"] at 3;
     missing_interaction:
-        "let s = scene();\ns.add_sphere(#{ position: vec3(0, 0, 0), radius: 1.0 * mm, material: glass });\ns.dt = 1.0e-7;\ns.step(10);", []
-        => ["no interaction defined between materials `glass` and `glass`"] at 6;
+        "let s = scene();\ns.add_sphere(#{ position: vec3(0, 0, 0), radius: 1.0 * mm, material: glass });\ns.add_sphere(#{ position: vec3(3.0 * mm, 0, 0), radius: 1.0 * mm, material: glass });\ns.dt = 1.0e-7;\ns.step(10);", []
+        => ["no interaction defined between materials `glass` and `glass`"] at 7;
     restitution_out_of_range:
         "let s = scene();\ns.interaction(glass, glass, #{ restitution: 1.5, sliding_friction: 0.3 });", []
         => ["`restitution`", "1.5"] at 4;

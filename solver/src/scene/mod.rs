@@ -239,19 +239,22 @@ impl Scene {
             check_finite_vec("wall velocity", w.velocity)?;
             w.validate_motion()?;
         }
+        // A pair of materials needs an interaction only if two of its particles can touch: one
+        // of each, or two of the same (a lone sphere of a material needs no self-interaction).
         let n = self.materials.len();
-        let mut used = vec![false; n];
+        let mut count = vec![0usize; n];
         for m in &self.particles.material {
-            used[m.index()] = true;
+            count[m.index()] += 1;
         }
+        let used: Vec<bool> = count.iter().map(|&c| c > 0).collect();
         let missing = |a: usize, b: usize| SolverError::MissingInteraction {
             a: self.materials[a].name.clone(),
             b: self.materials[b].name.clone(),
         };
         for a in 0..n {
             for b in a..n {
-                if used[a]
-                    && used[b]
+                let can_touch = if a == b { count[a] >= 2 } else { used[a] && used[b] };
+                if can_touch
                     && self
                         .interactions
                         .get(MaterialId(a as u32), MaterialId(b as u32))
@@ -286,5 +289,53 @@ fn unit(key: &str, v: DVec3) -> Result<DVec3, SolverError> {
         Ok(v / l)
     } else {
         Err(SolverError::invalid(key, v, "must be a non-zero vector"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn glass_and_steel() -> (Scene, MaterialId, MaterialId) {
+        let mut s = Scene::new();
+        let glass = s.add_material(Material::new("glass", 2500.0, 50e9, 0.2).unwrap());
+        let steel = s.add_material(Material::new("steel", 7850.0, 210e9, 0.3).unwrap());
+        s.options.dt = Some(1e-7);
+        (s, glass, steel)
+    }
+
+    fn missing_pair(s: &Scene) -> Option<(String, String)> {
+        match s.validate() {
+            Err(SolverError::MissingInteraction { a, b }) => Some((a, b)),
+            Err(e) => panic!("unexpected error: {e}"),
+            Ok(()) => None,
+        }
+    }
+
+    #[test]
+    fn only_materials_that_can_touch_need_an_interaction() {
+        let (mut s, glass, steel) = glass_and_steel();
+        let at = |x: f64| DVec3::new(x, 0.0, 0.0);
+        // One sphere of each material: no self-interaction, but the pair between them.
+        s.add_sphere(at(0.0), 1e-3, glass).unwrap();
+        assert_eq!(missing_pair(&s), None, "a lone sphere needs no interaction");
+        s.add_sphere(at(5e-3), 1e-3, steel).unwrap();
+        assert_eq!(missing_pair(&s), Some(("glass".into(), "steel".into())));
+        let inter = Interaction::new(0.5, 0.3, 0.0).unwrap();
+        s.set_interaction(glass, steel, inter).unwrap();
+        assert_eq!(missing_pair(&s), None);
+        // A second glass sphere can touch the first.
+        s.add_sphere(at(10e-3), 1e-3, glass).unwrap();
+        assert_eq!(missing_pair(&s), Some(("glass".into(), "glass".into())));
+        s.set_interaction(glass, glass, inter).unwrap();
+        assert_eq!(missing_pair(&s), None);
+        // Every particle material can touch every wall.
+        let plate = WallShape::Plate {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+            radius: None,
+        };
+        s.add_wall(plate, steel).unwrap();
+        assert_eq!(missing_pair(&s), Some(("steel".into(), "steel".into())));
     }
 }
