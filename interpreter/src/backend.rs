@@ -1,6 +1,7 @@
 //! The one place where scenes meet a backend: scenes, rigs and batches all go through [`with`],
 //! which opens the solver's backend for a kind (`backend::select`) once per run and keeps it.
 
+use crate::interrupt;
 use dembpm_solver::backend::{select, Backend};
 use dembpm_solver::health;
 use dembpm_solver::scene::Scene;
@@ -39,6 +40,12 @@ pub fn with<T>(
     })
 }
 
+/// Advances one scene, unless Ctrl-C asked the command to stop (interrupt.rs).
+pub fn advance(backend: &mut dyn Backend, scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
+    interrupt::check()?;
+    backend.advance(scene, steps)
+}
+
 /// Advances independent scenes as one batch and answers for each, as the rigs' batch loop needs:
 /// a scene that cannot run (no time step, a missing interaction) is set aside so that it does not
 /// stop the others, and when the batch reports a failure — the backends name only the first —
@@ -48,6 +55,9 @@ pub fn advance_each(
     scenes: &mut [Scene],
     steps: u64,
 ) -> Vec<Result<(), SolverError>> {
+    if let Err(stopped) = interrupt::check() {
+        return scenes.iter().map(|_| Err(stopped.clone())).collect();
+    }
     let mut results: Vec<Result<(), SolverError>> = scenes.iter().map(Scene::validate).collect();
     let runnable: Vec<usize> = (0..scenes.len()).filter(|&k| results[k].is_ok()).collect();
     let domains: Vec<_> = runnable

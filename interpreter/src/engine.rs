@@ -3,6 +3,7 @@
 
 use crate::api;
 use crate::context::RunContext;
+use crate::interrupt;
 use crate::stdlib;
 use rhai::{Dynamic, Engine, FnAccess};
 use std::path::Path;
@@ -17,6 +18,8 @@ pub fn build(run: Arc<RunContext>, library: Option<&Path>) -> Engine {
         .filter(|d| !d.as_os_str().is_empty());
     engine.set_module_resolver(stdlib::resolver(script_dir, library));
     engine.set_default_tag(Dynamic::from(run));
+    // Ctrl-C ends a script at its next operation (a loop without simulations too).
+    engine.on_progress(|_| interrupt::requested().then(|| Dynamic::from(interrupt::STOPPED)));
     api::register(&mut engine);
     engine
 }

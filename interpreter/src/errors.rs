@@ -112,6 +112,12 @@ pub fn describe(err: &EvalAltResult, script: &str) -> String {
 /// The error text without Rhai's position suffix and without the generic "Runtime error:" prefix
 /// that every binding error would otherwise carry.
 fn message(err: &EvalAltResult) -> String {
+    // A script stopped by the progress hook (Ctrl-C) says why, not just "Script terminated".
+    if let EvalAltResult::ErrorTerminated(why, _) = err {
+        if let Some(why) = why.read_lock::<rhai::ImmutableString>() {
+            return why.to_string();
+        }
+    }
     let text = err.to_string();
     let suffix = format!(" ({})", err.position());
     let text = match text.strip_suffix(&suffix) {

@@ -12,6 +12,7 @@ mod engine;
 mod errors;
 mod frames;
 mod info;
+mod interrupt;
 mod options;
 mod plot;
 mod progress;
@@ -52,6 +53,8 @@ pub enum Failure {
     Usage(String),
     /// The script or the simulation failed (exit code 1).
     Run(String),
+    /// Ctrl-C stopped the command (exit code 130).
+    Interrupted(String),
 }
 
 /// Panics inside bindings become script errors with a line; the default hook would print a second,
@@ -81,6 +84,7 @@ fn main() -> ExitCode {
     if let cluster::Role::Served(code) = cluster::join() {
         return code;
     }
+    interrupt::install();
     let result = match cli.command {
         Command::Script(args) => quiet_panics(|| run::run(&args)),
         Command::Repl(args) => quiet_panics(|| repl::run(&args)),
@@ -97,6 +101,10 @@ fn main() -> ExitCode {
         Err(Failure::Run(message)) => {
             eprintln!("error: {message}");
             ExitCode::from(1)
+        }
+        Err(Failure::Interrupted(message)) => {
+            eprintln!("{message}");
+            ExitCode::from(interrupt::EXIT_CODE)
         }
     }
 }

@@ -7,7 +7,7 @@ use crate::backend::{self, BackendKind};
 use crate::context::RunContext;
 use crate::errors::{describe, guarded};
 use crate::run::{arguments, finish, parse_set, start_manifest, with_hint};
-use crate::{engine, stdlib, Failure};
+use crate::{engine, interrupt, stdlib, Failure};
 use rhai::{Dynamic, Engine, Module, Scope, AST};
 use rustyline::completion::Completer;
 use rustyline::error::ReadlineError;
@@ -192,7 +192,14 @@ fn session(
             _ => {}
         }
         let _ = editor.add_history_entry(input.as_str());
-        match evaluate(engine, scope, &mut functions, &input) {
+        let outcome = evaluate(engine, scope, &mut functions, &input);
+        if interrupt::requested() {
+            // Ctrl-C dropped the command; the session goes on.
+            interrupt::clear();
+            eprintln!("{}", interrupt::STOPPED);
+            continue;
+        }
+        match outcome {
             Ok(value) if value.is_unit() => {}
             Ok(value) => println!("{}", shown(engine, value)),
             Err(e) => eprintln!("error: {}", with_hint(&e, describe(&e, "repl"), library)),

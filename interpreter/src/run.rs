@@ -3,7 +3,7 @@
 use crate::backend::{self, BackendKind};
 use crate::context::RunContext;
 use crate::errors::{describe, guarded};
-use crate::{cluster, engine, stdlib, Failure};
+use crate::{cluster, engine, interrupt, stdlib, Failure};
 use dembpm_solver::output::manifest::Manifest;
 use rhai::{Dynamic, Engine, EvalAltResult, Map, Scope};
 use std::path::{Path, PathBuf};
@@ -135,9 +135,17 @@ pub fn finish(
     if let Some(m) = &error {
         manifest.extra.insert("error".into(), m.clone().into());
     }
+    let stopped = error.is_some() && interrupt::requested();
+    if stopped {
+        manifest.extra.insert("stopped_by".into(), "interrupt".into());
+    }
     manifest.stop_clock();
     let written = manifest.write(out_dir.join("manifest.json"));
     match (error, written) {
+        (Some(m), _) if stopped => Err(Failure::Interrupted(format!(
+            "{m}\n(what was written so far, and the manifest, are in {})",
+            out_dir.display()
+        ))),
         (Some(m), _) => Err(Failure::Run(m)),
         (None, Err(e)) => Err(Failure::Run(format!("cannot write the manifest: {e}"))),
         (None, Ok(())) => Ok(()),

@@ -103,10 +103,16 @@ fn interaction(
     st.scene.set_interaction(a, b, inter).or_script()
 }
 
-/// Steps per solver call: long runs are cut into about a hundred calls so that the progress bar
-/// moves, but never into calls so short that the per-call checks would show.
-fn chunk(steps: u64) -> u64 {
-    (steps / 100).max(1000)
+/// Particle-steps per solver call at most: a fraction of a second to a few seconds of work, so
+/// that Ctrl-C, which is heard between calls, stops a long `step` soon.
+const CALL_PARTICLE_STEPS: u64 = 250_000;
+
+/// Steps per solver call for a scene of `particles`: long runs are cut into about a hundred calls
+/// so that the progress bar moves, and into calls of at most CALL_PARTICLE_STEPS, but never into
+/// calls so short (under 1000 steps) that the per-call checks would show.
+fn chunk(steps: u64, particles: usize) -> u64 {
+    let bounded = CALL_PARTICLE_STEPS / (particles.max(1) as u64);
+    (steps / 100).min(bounded).max(1000)
 }
 
 fn step(s: &mut SceneRef, n: INT) -> ScriptResult<()> {
@@ -120,9 +126,9 @@ fn step(s: &mut SceneRef, n: INT) -> ScriptResult<()> {
     let mut progress = Progress::new("step", steps);
     let mut done = 0;
     while done < steps {
-        let k = chunk(steps).min(steps - done);
+        let k = chunk(steps, st.scene.particles.len()).min(steps - done);
         let kind = st.backend;
-        guarded(|| backend::with(kind, |b| b.advance(&mut st.scene, k)).or_script())?;
+        guarded(|| backend::with(kind, |b| backend::advance(b, &mut st.scene, k)).or_script())?;
         done += k;
         progress.set(done, String::new);
     }

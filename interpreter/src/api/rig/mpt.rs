@@ -87,7 +87,7 @@ pub mod functions {
         let kind = p.state.backend;
         let work = |b: &mut dyn dembpm_solver::backend::Backend| -> Result<MptRun, SolverError> {
             let mut settle = |scene: &mut Scene, steps: u64| {
-                let done = b.advance(scene, steps);
+                let done = backend::advance(b, scene, steps);
                 progress.set(0, || format!("settling, t = {:.2e} s", scene.time));
                 done
             };
@@ -95,7 +95,7 @@ pub mod functions {
             let mut run = MptRun::new(p.state.scene, geometry, materials, p.wall, config, &mut settle)?;
             let (punch, bed) = (run.punch.index(), run.bed_height);
             let mut compress = |scene: &mut Scene, steps: u64| {
-                b.advance(scene, steps)?;
+                backend::advance(b, scene, steps)?;
                 match frames.as_mut() {
                     // The punch moves along −z; its travel over the bed height is the strain.
                     Some(f) => f.write_if_due(&run_ctx, scene, -scene.walls[punch].displacement.z / bed),

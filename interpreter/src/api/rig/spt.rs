@@ -8,6 +8,7 @@ use crate::backend::{self, BackendKind};
 use crate::cluster;
 use crate::context::RunContext;
 use crate::errors::{bare_message, guarded, script_error, OrScript, ScriptResult};
+use crate::interrupt;
 use crate::options::{shown, OptionMap};
 use crate::progress::Progress;
 use dembpm_solver::rig::spt::{run_batch, SptConfig, SptResult, SptRun, SptSample, StopReason};
@@ -132,6 +133,8 @@ pub fn solve(
             results
         };
         let status = run_batch(runs, &mut advance, report);
+        // Stopped runs are not failed ones: the whole batch ends with the interruption.
+        interrupt::check()?;
         Ok(runs
             .iter()
             .zip(status)
