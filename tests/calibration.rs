@@ -175,6 +175,39 @@ fn an_interrupted_swarm_resumes_to_the_uninterrupted_result() {
     assert!(refused.stderr.contains("other settings"), "{}", refused.stderr);
 }
 
+/// What must not change when a fit is resumed: the fitted values, the objective, the evaluations,
+/// the stages and the convergence rows without their time column (call, stage, kind, evaluations,
+/// best_f).
+fn fit_outcome(dir: &Path) -> (Value, Vec<String>) {
+    let fitted = json(&dir.join("out/fitted.json"));
+    let kept = ["fitted", "objective", "evaluations", "stages"].map(|k| fitted[k].clone());
+    let rows = data_rows(&dir.join("out/convergence.csv"))
+        .iter()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+        .collect();
+    (Value::from(kept.to_vec()), rows)
+}
+
+/// The small calibration's command line, with `iterations` of the swarm, on the CPU backend (which
+/// is deterministic by design: equal inputs give equal bits).
+fn calibration_args(data: &str, iterations: &'static str) -> Vec<String> {
+    let path = repo().join("scripts/calibrate.rhai");
+    let mut args: Vec<String> = ["script", &path.to_string_lossy(), "--out", "out"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    args.extend(small_calibration(data).iter().map(|s| s.to_string()));
+    args.extend(["--set", iterations, "--backend", "cpu"].map(String::from));
+    args
+}
+
+fn calibrate(dir: &Path, data: &str, iterations: &'static str) {
+    let args = calibration_args(data, iterations);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let run = dembpm(&args, dir, "");
+    assert_eq!(run.code, 0, "{}", run.all());
+}
+
 /// The calibration script resumes too: a fit with a swarm of two iterations, then one of four from
 /// the checkpoint, equals four at once in the fitted values, the objective, the evaluations and the
 /// convergence history (the logged refinement after the shorter swarm is dropped, the swarm's
@@ -183,38 +216,73 @@ fn an_interrupted_swarm_resumes_to_the_uninterrupted_result() {
 fn the_calibration_script_resumes_from_its_checkpoint() {
     let data = measured_curve(&scratch("calibration-data"));
     let data = format!("data={}", data.display());
-    let calibrate = |dir: &Path, iterations: &str| {
-        // The CPU backend is deterministic by design: equal inputs give equal bits.
-        let mut args = small_calibration(&data);
-        args.extend(["--set", iterations, "--backend", "cpu"]);
-        run_script("calibrate.rhai", dir, &args)
-    };
     let (whole, parts) = (scratch("calibration-cal-whole"), scratch("calibration-cal-parts"));
-    calibrate(&whole, "iterations=4");
-    calibrate(&parts, "iterations=2");
-    calibrate(&parts, "iterations=4");
-    let (a, b) = (
-        json(&whole.join("out/fitted.json")),
-        json(&parts.join("out/fitted.json")),
-    );
-    assert_eq!(a["fitted"], b["fitted"]);
-    assert_eq!(a["objective"], b["objective"]);
-    assert_eq!(a["evaluations"], b["evaluations"]);
-    assert_eq!(a["stages"], b["stages"]);
-    // call, stage, kind, evaluations, best_f (the time column differs).
-    let convergence = |dir: &Path| -> Vec<String> {
-        data_rows(&dir.join("out/convergence.csv"))
-            .iter()
-            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
-            .collect()
-    };
-    let rows = convergence(&whole);
-    assert_eq!(rows, convergence(&parts));
+    calibrate(&whole, &data, "iterations=4");
+    calibrate(&parts, &data, "iterations=2");
+    calibrate(&parts, &data, "iterations=4");
+    let (outcome, rows) = fit_outcome(&whole);
+    assert_eq!((outcome, rows.clone()), fit_outcome(&parts));
     let kinds: Vec<&str> = rows.iter().map(|r| r.split(',').nth(2).unwrap()).collect();
     assert_eq!(kinds[..4], ["swarm"; 4], "{rows:?}");
     assert!(
         kinds.len() > 4 && kinds[4..].iter().all(|k| *k == "nelder_mead"),
         "the swarm is followed by the refinement: {rows:?}"
+    );
+}
+
+/// A calibration killed with SIGKILL once its checkpoint holds two objective calls, then run
+/// again, ends with the outcome of an uninterrupted one, evaluating no test twice.
+#[test]
+fn a_killed_calibration_resumes_to_the_uninterrupted_result() {
+    let data = measured_curve(&scratch("calibration-kill-data"));
+    let data = format!("data={}", data.display());
+    let (whole, cut) = (scratch("calibration-kill-whole"), scratch("calibration-kill-cut"));
+    calibrate(&whole, &data, "iterations=4");
+    let mut child = Command::new(binary())
+        .args(calibration_args(&data, "iterations=4"))
+        .current_dir(&cut)
+        .env_remove("DEMBPM_STDLIB")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("the binary starts");
+    let checkpoint = cut.join("out/fit_checkpoint.json");
+    let calls = || {
+        std::fs::read_to_string(&checkpoint)
+            .ok()
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+            .map_or(0, |v| v["calls"].as_array().map_or(0, |c| c.len()))
+    };
+    let start = Instant::now();
+    while calls() < 2 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the fit ended before it could be killed"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no checkpoint appeared"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().expect("the fit is killed");
+    child.wait().unwrap();
+    assert!(
+        !cut.join("out/fitted.json").exists(),
+        "killed before the fit ended"
+    );
+    // Each recorded call keeps the time it took; a call run again would take another.
+    let timed = || -> Vec<Value> {
+        let calls = json(&checkpoint)["calls"].as_array().unwrap().clone();
+        calls.iter().map(|c| c["seconds"].clone()).collect()
+    };
+    let before = timed();
+    calibrate(&cut, &data, "iterations=4");
+    assert_eq!(fit_outcome(&cut), fit_outcome(&whole));
+    assert_eq!(
+        timed()[..before.len()],
+        before[..],
+        "the finished calls are not run again"
     );
 }
 
