@@ -1,11 +1,17 @@
 //! Blow-up checks (solver/src/health.rs): a run that goes wrong stops with an error naming the
-//! likely cause, and bad input is rejected or caught — never a panic, never a hang.
+//! likely cause, and bad input is rejected or caught — never a panic, never a hang. Every case
+//! runs on the CPU and on the GPU backend.
+
+mod gpu_support;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+use dembpm_solver::backend::Backend;
 use dembpm_solver::cpu::CpuBackend;
 use dembpm_solver::model::timestep;
-use dembpm_solver::scene::{Interaction, Material, MaterialId, Scene, WallShape};
+use dembpm_solver::scene::{
+    BondLaw, BondModel, ElasticLimits, Interaction, Material, MaterialId, Scene, WallShape,
+};
 use dembpm_solver::{DVec3, SolverError};
 use dembpm_tests::impact::{interaction, material, rigid, sphere_on_plate, sphere_pair, Body};
 use dembpm_tests::packing::{random_packing, PackingSpec};
@@ -19,10 +25,25 @@ fn no_panic<T>(what: &str, f: impl FnOnce() -> T) -> T {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| panic!("{what}: the solver panicked"))
 }
 
-fn advance(scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
-    CpuBackend::new(Some(1))
-        .expect("a one-thread pool")
-        .advance(scene, steps)
+/// Runs `case` on the CPU backend (one thread) and on the GPU backend (where there is an adapter;
+/// gpu_support decides whether its absence fails the test).
+fn on_each_backend(test: &str, mut case: impl FnMut(&str, &mut dyn Backend)) {
+    let mut cpu = CpuBackend::new(Some(1)).expect("a one-thread pool");
+    case("cpu", &mut cpu);
+    if let Some(mut gpu) = gpu_support::gpu_backend(test) {
+        case("gpu", &mut gpu);
+    }
+}
+
+/// Fails unless `r` is a blow-up whose cause names every one of `parts`.
+fn expect_cause(what: &str, r: Result<(), SolverError>, parts: &[&str]) {
+    let cause = blow_up_cause(what, r);
+    for part in parts {
+        assert!(
+            cause.contains(part),
+            "{what}: the cause does not name `{part}`: {cause}"
+        );
+    }
 }
 
 /// The cause of a blow-up, or a failure naming what came instead.
@@ -61,82 +82,81 @@ fn packing() -> Scene {
 
 #[test]
 fn too_large_time_step_is_named() {
-    // Ten times the critical step in a packing, fifty times in a head-on pair at 1 m/s: the
-    // explicit integration is unstable and the error must say that the time step is too large.
-    // The same packing at 0.1 of the critical step runs.
-    let mut good = packing();
-    good.options.dt = Some(0.1 * timestep::advise(&good).critical);
-    no_panic("packing at 0.1 Δt_crit", || advance(&mut good, 1000)).expect("a stable time step runs");
+    on_each_backend("too_large_time_step_is_named", |backend, b| {
+        println!("on the {backend} backend");
+        // Ten times the critical step in a packing, fifty times in a head-on pair at 1 m/s: the
+        // explicit integration is unstable and the error must say that the time step is too large.
+        // The same packing at 0.1 of the critical step runs.
+        let mut good = packing();
+        good.options.dt = Some(0.1 * timestep::advise(&good).critical);
+        no_panic("packing at 0.1 Δt_crit", || b.advance(&mut good, 1000)).expect("a stable time step runs");
 
-    let mut bad = packing();
-    bad.options.dt = Some(10.0 * timestep::advise(&bad).critical);
-    let cause = blow_up_cause(
-        "packing at 10 Δt_crit",
-        no_panic("packing", || advance(&mut bad, 1000)),
-    );
-    assert!(
-        cause.contains("time step too large") && cause.contains("dt ="),
-        "cause does not name the time step: {cause}"
-    );
+        let mut bad = packing();
+        bad.options.dt = Some(10.0 * timestep::advise(&bad).critical);
+        expect_cause(
+            "packing at 10 Δt_crit",
+            no_panic("packing", || b.advance(&mut bad, 1000)),
+            &["time step too large", "dt ="],
+        );
 
-    let r = 1e-3;
-    let bodies = [
-        Body::at(DVec3::new(-1.1 * r, 0.0, 0.0), r).moving(DVec3::X),
-        Body::at(DVec3::new(1.1 * r, 0.0, 0.0), r).moving(-DVec3::X),
-    ];
-    let mut pair = sphere_pair(&glass(), &glass(), interaction(0.5, 0.3, 0.0), bodies, 1.0);
-    pair.options.dt = Some(50.0 * timestep::advise(&pair).critical);
-    let cause = blow_up_cause(
-        "pair at 50 Δt_crit",
-        no_panic("pair", || advance(&mut pair, 1000)),
-    );
-    assert!(
-        cause.contains("time step too large"),
-        "cause does not name the time step: {cause}"
-    );
+        let r = 1e-3;
+        let bodies = [
+            Body::at(DVec3::new(-1.1 * r, 0.0, 0.0), r).moving(DVec3::X),
+            Body::at(DVec3::new(1.1 * r, 0.0, 0.0), r).moving(-DVec3::X),
+        ];
+        let mut pair = sphere_pair(&glass(), &glass(), interaction(0.5, 0.3, 0.0), bodies, 1.0);
+        pair.options.dt = Some(50.0 * timestep::advise(&pair).critical);
+        expect_cause(
+            "pair at 50 Δt_crit",
+            no_panic("pair", || b.advance(&mut pair, 1000)),
+            &["time step too large"],
+        );
+    });
 }
 
 #[test]
 fn big_initial_overlap_is_named() {
-    // Spheres placed 80 % of a radius into each other (or into a rigid plate) at a sound time
-    // step (0.1 of the critical step): the stored elastic energy launches them faster than the
-    // health check allows. By the time the check runs the overlap has opened, so the error must
-    // still name the overlap the contact passes saw, not blame the time step or "unknown".
-    let r = 1e-3;
-    let overlap = 0.8;
-    let bodies = [
-        Body::at(DVec3::new(-r * (1.0 - 0.5 * overlap), 0.0, 0.0), r),
-        Body::at(DVec3::new(r * (1.0 - 0.5 * overlap), 0.0, 0.0), r),
-    ];
-    let mut pair = sphere_pair(&glass(), &glass(), interaction(0.5, 0.3, 0.0), bodies, 1.0);
-    pair.options.dt = Some(0.1 * timestep::advise(&pair).critical);
-    let cause = blow_up_cause(
-        "pair overlapping by 80 %",
-        no_panic("pair", || advance(&mut pair, 500)),
-    );
-    assert!(
-        cause.contains("large overlap") && cause.contains("80.0 %"),
-        "cause does not name the overlap: {cause}"
-    );
+    on_each_backend("big_initial_overlap_is_named", |backend, b| {
+        println!("on the {backend} backend");
+        // Spheres placed 80 % of a radius into each other (or into a rigid plate) at a sound time
+        // step (0.1 of the critical step): the stored elastic energy launches them faster than the
+        // health check allows. By the time the check runs the overlap has opened, so the error must
+        // still name the overlap the contact passes saw, not blame the time step or "unknown".
+        let r = 1e-3;
+        let overlap = 0.8;
+        let bodies = [
+            Body::at(DVec3::new(-r * (1.0 - 0.5 * overlap), 0.0, 0.0), r),
+            Body::at(DVec3::new(r * (1.0 - 0.5 * overlap), 0.0, 0.0), r),
+        ];
+        let mut pair = sphere_pair(&glass(), &glass(), interaction(0.5, 0.3, 0.0), bodies, 1.0);
+        pair.options.dt = Some(0.1 * timestep::advise(&pair).critical);
+        expect_cause(
+            "pair overlapping by 80 %",
+            no_panic("pair", || b.advance(&mut pair, 500)),
+            &["large overlap", "80.0 %"],
+        );
 
-    let body = Body::at(DVec3::new(0.0, 0.0, r * (1.0 - overlap)), r);
-    let mut wall = sphere_on_plate(
+        let body = Body::at(DVec3::new(0.0, 0.0, r * (1.0 - overlap)), r);
+        let mut wall = glass_on_plate(body);
+        wall.options.dt = Some(0.1 * timestep::advise(&wall).critical);
+        expect_cause(
+            "sphere 80 % into a plate",
+            no_panic("plate", || b.advance(&mut wall, 500)),
+            &["large overlap", "80.0 %"],
+        );
+    });
+}
+
+/// A glass sphere above a rigid plate facing +z.
+fn glass_on_plate(body: Body) -> Scene {
+    sphere_on_plate(
         &glass(),
         &rigid("rigid"),
         interaction(0.5, 0.3, 0.0),
         body,
         DVec3::Z,
         1.0,
-    );
-    wall.options.dt = Some(0.1 * timestep::advise(&wall).critical);
-    let cause = blow_up_cause(
-        "sphere 80 % into a plate",
-        no_panic("plate", || advance(&mut wall, 500)),
-    );
-    assert!(
-        cause.contains("large overlap") && cause.contains("80.0 %"),
-        "cause does not name the overlap: {cause}"
-    );
+    )
 }
 
 /// A small valid scene: two spheres about to meet above a plate.
@@ -232,57 +252,112 @@ fn nan_input_is_rejected_or_caught() {
         );
     });
 
-    // Settings written into the scene: rejected when the run starts.
-    let settings: [(&str, &str, Edit); 5] = [
-        ("NaN time step", "dt", |s| s.options.dt = Some(f64::NAN)),
-        ("NaN gravity", "gravity", |s| {
-            s.options.gravity = DVec3::new(0.0, 0.0, f64::NAN)
-        }),
-        ("NaN skin", "skin", |s| s.options.skin = Some(f64::NAN)),
-        ("NaN local damping", "local_damping", |s| {
-            s.options.local_damping = f64::NAN
-        }),
-        ("NaN wall velocity", "wall velocity", |s| {
-            s.walls[0].velocity = DVec3::new(f64::NAN, 0.0, 0.0)
-        }),
-    ];
-    for (what, key, set) in settings {
-        let mut s = small_scene();
-        set(&mut s);
-        expect_invalid(what, key, no_panic(what, || advance(&mut s, 100)));
-    }
-
-    // State written into the particle columns (as a blow-up would leave it): caught by the health
-    // check, which names the non-finite value. An infinite speed must not hang the list build.
-    let states: [(&str, Edit); 5] = [
-        ("NaN velocity", |s| {
-            s.particles.velocity[0] = DVec3::new(f64::NAN, 0.0, 0.0)
-        }),
-        ("infinite velocity", |s| {
-            s.particles.velocity[0] = DVec3::new(f64::INFINITY, 0.0, 0.0)
-        }),
-        ("NaN spin", |s| {
-            s.particles.angular_velocity[1] = DVec3::new(0.0, 0.0, f64::NAN)
-        }),
-        ("NaN external force", |s| {
-            s.particles.external_force[1] = DVec3::new(0.0, f64::NAN, 0.0)
-        }),
-        ("NaN position", |s| {
-            s.particles.position[1] = DVec3::new(f64::NAN, 0.0, 0.0)
-        }),
-    ];
-    for (what, set) in states {
-        let mut s = small_scene();
-        set(&mut s);
-        let r = no_panic(what, || advance(&mut s, 100));
-        match r {
-            Err(SolverError::BlowUp { what: detail, .. }) => {
-                assert!(
-                    detail.contains("non-finite"),
-                    "{what}: the error does not name the NaN: {detail}"
-                )
-            }
-            other => panic!("{what}: expected the health check to stop the run, got {other:?}"),
+    on_each_backend("nan_input_is_rejected_or_caught", |backend, b| {
+        println!("on the {backend} backend");
+        // Settings written into the scene: rejected when the run starts.
+        let settings: [(&str, &str, Edit); 5] = [
+            ("NaN time step", "dt", |s| s.options.dt = Some(f64::NAN)),
+            ("NaN gravity", "gravity", |s| {
+                s.options.gravity = DVec3::new(0.0, 0.0, f64::NAN)
+            }),
+            ("NaN skin", "skin", |s| s.options.skin = Some(f64::NAN)),
+            ("NaN local damping", "local_damping", |s| {
+                s.options.local_damping = f64::NAN
+            }),
+            ("NaN wall velocity", "wall velocity", |s| {
+                s.walls[0].velocity = DVec3::new(f64::NAN, 0.0, 0.0)
+            }),
+        ];
+        for (what, key, set) in settings {
+            let mut s = small_scene();
+            set(&mut s);
+            expect_invalid(what, key, no_panic(what, || b.advance(&mut s, 100)));
         }
+
+        // State written into the particle columns (as a blow-up would leave it): caught by the health
+        // check, which names the non-finite value. An infinite speed must not hang the list build.
+        let states: [(&str, Edit); 5] = [
+            ("NaN velocity", |s| {
+                s.particles.velocity[0] = DVec3::new(f64::NAN, 0.0, 0.0)
+            }),
+            ("infinite velocity", |s| {
+                s.particles.velocity[0] = DVec3::new(f64::INFINITY, 0.0, 0.0)
+            }),
+            ("NaN spin", |s| {
+                s.particles.angular_velocity[1] = DVec3::new(0.0, 0.0, f64::NAN)
+            }),
+            ("NaN external force", |s| {
+                s.particles.external_force[1] = DVec3::new(0.0, f64::NAN, 0.0)
+            }),
+            ("NaN position", |s| {
+                s.particles.position[1] = DVec3::new(f64::NAN, 0.0, 0.0)
+            }),
+        ];
+        for (what, set) in states {
+            let mut s = small_scene();
+            set(&mut s);
+            let r = no_panic(what, || b.advance(&mut s, 100));
+            match r {
+                Err(SolverError::BlowUp { what: detail, .. }) => {
+                    assert!(
+                        detail.contains("non-finite"),
+                        "{what}: the error does not name the NaN: {detail}"
+                    )
+                }
+                other => panic!("{what}: expected the health check to stop the run, got {other:?}"),
+            }
+        }
+    });
+}
+
+#[test]
+fn a_wall_driven_through_a_particle_is_named() {
+    on_each_backend("a_wall_driven_through_a_particle_is_named", |backend, b| {
+        println!("on the {backend} backend");
+        // A sphere on a fixed plate, a second plate driven down onto it at 20 m/s, four hundred
+        // times the speed of a compression test: the plates squeeze the sphere until it is
+        // pushed out through one of them, and the error must blame the wall motion, not the time
+        // step.
+        let r = 1e-3;
+        let body = Body::at(DVec3::new(0.0, 0.0, r), r);
+        let mut s = glass_on_plate(body);
+        let top = WallShape::Plate {
+            point: DVec3::new(0.0, 0.0, 2.05 * r),
+            normal: -DVec3::Z,
+            radius: None,
+        };
+        let w = s.add_wall(top, MaterialId(1)).unwrap();
+        s.walls[w.index()].velocity = DVec3::new(0.0, 0.0, -20.0);
+        s.options.dt = Some(0.1 * timestep::advise(&s).critical);
+        expect_cause(
+            "plate at 20 m/s",
+            no_panic("plate", || b.advance(&mut s, 20_000)),
+            &["wall motion", "pushed through plate"],
+        );
+    });
+}
+
+#[test]
+fn a_bond_of_zero_length_is_rejected() {
+    let mut s = Scene::new();
+    let m = s.add_material(glass());
+    let at = DVec3::new(1e-3, 2e-3, 3e-3);
+    let a = s.add_sphere(at, 1e-3, m).unwrap();
+    let c = s.add_sphere(at, 1e-3, m).unwrap();
+    let model = s.add_bond_model(BondModel {
+        youngs: 1e9,
+        poisson: 0.3,
+        law: BondLaw::Elastic(ElasticLimits {
+            tensile_strength: 1e6,
+            shear_strength: 1e6,
+        }),
+        damping: 0.0,
+    });
+    match no_panic("bond", || s.add_bond(a, c, 0.5e-3, model)) {
+        Err(SolverError::InvalidInput { key, reason, .. }) => {
+            assert_eq!(key, "b");
+            assert!(reason.contains("must not coincide"), "{reason}");
+        }
+        other => panic!("a zero-length bond must be refused, got {other:?}"),
     }
 }

@@ -180,7 +180,10 @@ fn a_sweep_stopped_by_ctrl_c_resumes_to_the_uninterrupted_result() {
         String::from_utf8_lossy(&out.stderr)
     );
     let kept = rows(&csv);
-    assert!(kept < 8 && kept % 2 == 0, "whole batches only: {kept} rows");
+    assert!(
+        kept < 8 && kept.is_multiple_of(2),
+        "whole batches only: {kept} rows"
+    );
     assert!(
         !cut.join("out/sweep_failed.json").exists(),
         "an interruption is not a failure"

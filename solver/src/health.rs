@@ -113,6 +113,39 @@ fn wall_trouble(scene: &Scene) -> Option<String> {
     ))
 }
 
+/// A particle whose centre lies more than its radius behind a plate (inside the disk of a bounded
+/// one), and the plate: a plate only pushes from its front, so a particle there was pushed through
+/// it, by a wall driven into the particles faster than the contacts can push them aside.
+fn pushed_through(scene: &Scene) -> Option<(usize, usize)> {
+    let p = &scene.particles;
+    (0..p.len()).find_map(|i| {
+        let k = scene.walls.iter().position(|w| match w.shape {
+            WallShape::Plate {
+                point,
+                normal,
+                radius,
+            } => {
+                let d = p.position[i] - point;
+                let depth = d.dot(normal);
+                let lateral = (d - depth * normal).length();
+                depth < -p.radius[i] && radius.is_none_or(|r| lateral <= r)
+            }
+            WallShape::Cylinder { .. } => false,
+        })?;
+        Some((i, k))
+    })
+}
+
+/// The fastest wall's speed and its travel per step as a fraction of the smallest radius.
+fn fastest_wall(scene: &Scene, dt: f64) -> (f64, f64) {
+    let v = scene
+        .walls
+        .iter()
+        .map(|w| w.velocity.length())
+        .fold(0.0, f64::max);
+    (v, v * dt / scene.particles.min_radius())
+}
+
 pub fn check(scene: &Scene, domain: &(DVec3, DVec3)) -> Result<(), SolverError> {
     let what = match wall_trouble(scene) {
         Some(what) => what,
@@ -137,6 +170,12 @@ pub fn check(scene: &Scene, domain: &(DVec3, DVec3)) -> Result<(), SolverError> 
             dt / advice.critical,
             advice.critical,
             advice.limiting
+        )
+    } else if let Some((i, k)) = pushed_through(scene) {
+        let (v, per_step) = fastest_wall(scene, dt);
+        format!(
+            "wall motion: particle {i} was pushed through plate {k}; the fastest wall moves at {v:.3e} m/s, {:.2} % of the smallest radius per step (check the wall speeds and servo forces)",
+            100.0 * per_step
         )
     } else if overlap > 0.05 {
         format!(

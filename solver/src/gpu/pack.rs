@@ -123,12 +123,7 @@ fn origin(scene: &Scene) -> DVec3 {
 /// h = 2^(⌊log₂ r_min⌋ − 16): a step's rounding error is then below 2⁻⁴¹ r_min (stiff bonds see
 /// position noise as strain, k_n times it), and i32 quanta reach 2¹⁵ r_min from the origin.
 fn quantum(scene: &Scene) -> f64 {
-    let r_min = scene
-        .particles
-        .radius
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min);
+    let r_min = scene.particles.min_radius();
     if r_min.is_finite() {
         2f64.powi(r_min.log2().floor() as i32 - 16)
     } else {

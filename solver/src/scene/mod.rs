@@ -205,12 +205,7 @@ impl Scene {
     /// Verlet skin in use.
     pub fn skin(&self) -> f64 {
         self.options.skin.unwrap_or_else(|| {
-            let rmin = self
-                .particles
-                .radius
-                .iter()
-                .cloned()
-                .fold(f64::INFINITY, f64::min);
+            let rmin = self.particles.min_radius();
             if rmin.is_finite() {
                 0.2 * rmin
             } else {

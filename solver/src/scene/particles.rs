@@ -38,6 +38,11 @@ impl Particles {
         self.position.is_empty()
     }
 
+    /// The smallest radius; infinite without particles.
+    pub fn min_radius(&self) -> f64 {
+        self.radius.iter().cloned().fold(f64::INFINITY, f64::min)
+    }
+
     /// Appends a sphere; mass and inertia follow from the density.
     pub fn push(&mut self, position: DVec3, radius: f64, density: f64, material: MaterialId) -> usize {
         let mass = density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
