@@ -20,7 +20,8 @@ fn make(dir: &Path, folder: &str, effect: &str, seed: u32) -> serde_json::Value 
             speeds: [0.5, 1.0], diameter: 0.8 * mm, max_displacement: 0.08 * mm, sample_spacing: 2.0 * um }});
         write_json("{folder}.truth.json", truth);"#
     );
-    let run = script(dir, &format!("make_{folder}.rhai"), &source, &[]);
+    // The folder is written beside the output folder, as a laboratory's data would lie.
+    let run = script(dir, &format!("make_{folder}.rhai"), &source, &["--allow-write=."]);
     assert_eq!(run.code, 0, "{}", run.all());
     let text = std::fs::read_to_string(dir.join(format!("{folder}.truth.json"))).unwrap();
     serde_json::from_str(&text).unwrap()

@@ -23,7 +23,13 @@ fn null_data_names_no_effect() {
         let w = small.workflow;
         w.report = out_dir();
         d::run("data", w);"#;
-    let run = script(&dir, "case.rhai", source, &["--backend", "cpu"]);
+    // The data folder and the truth are written beside the output folder.
+    let run = script(
+        &dir,
+        "case.rhai",
+        source,
+        &["--backend", "cpu", "--allow-write=."],
+    );
     assert_eq!(run.code, 0, "{}", run.all());
     let read = |name: &str| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(dir.join(name)).unwrap()).unwrap()

@@ -18,7 +18,8 @@ fn make_data(dir: &Path) {
     let source = r#"import "discrepancy" as d;
         d::make_data("data", #{ effect: "coating", seed: 2, replicates: 2, speeds: [1.0, 2.0],
             diameter: 0.8 * mm, max_displacement: 0.1 * mm, sample_spacing: 2.0 * um });"#;
-    let run = script(dir, "make.rhai", source, &[]);
+    // The data folder is written beside the output folder, as a laboratory's data would lie.
+    let run = script(dir, "make.rhai", source, &["--allow-write=."]);
     assert_eq!(run.code, 0, "{}", run.all());
 }
 
@@ -327,7 +328,12 @@ fn effects_that_fit_alike_are_reported_as_ambiguous_with_the_measurements_tried(
         let r = d::run("data", #{ effects: ["rolling", "rolling"], specimens: 1, particles: 2,
                                   iterations: 2, base_evaluations: 5, scan: 1,
                                   effect_evaluations: 5, points: 20, bic: -1.0e9, report: out_dir() });"#;
-    let run = script(&dir, "ambiguous.rhai", source, &["--backend", "cpu"]);
+    let run = script(
+        &dir,
+        "ambiguous.rhai",
+        source,
+        &["--backend", "cpu", "--allow-write=."],
+    );
     assert_eq!(run.code, 0, "{}", run.all());
     let r = json(&dir.join("out/discrepancy.json"));
     assert_eq!(r["named"], "rolling");

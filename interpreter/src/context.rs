@@ -6,12 +6,13 @@
 //! reach it through their call context.
 
 use crate::backend::BackendKind;
-use crate::errors::{script_error, ScriptResult};
+use crate::errors::{bare_message, script_error, ScriptResult};
 use dembpm_solver::output::manifest::Manifest;
 use dembpm_solver::output::vtk::VtkSeries;
 use rhai::{Map, NativeCallContext};
+use sha2::{Digest, Sha256};
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 pub struct RunContext {
@@ -19,12 +20,16 @@ pub struct RunContext {
     pub out_dir: PathBuf,
     pub args: Map,
     pub backend: BackendKind,
+    /// Folders outside `out_dir` that scripts may write into (`--allow-write`), absolute.
+    allowed: Vec<PathBuf>,
     record: Mutex<Record>,
 }
 
 #[derive(Default)]
 struct Record {
     outputs: Vec<PathBuf>,
+    /// Files the script named to read (the script itself first).
+    inputs: Vec<PathBuf>,
     seeds: Vec<u64>,
     /// Each distinct set of effects the rigs ran with.
     effects: Vec<serde_json::Value>,
@@ -34,13 +39,24 @@ struct Record {
 }
 
 impl RunContext {
-    pub fn new(script: Option<PathBuf>, out_dir: PathBuf, args: Map, backend: BackendKind) -> Arc<Self> {
+    pub fn new(
+        script: Option<PathBuf>,
+        out_dir: PathBuf,
+        args: Map,
+        backend: BackendKind,
+        allow_write: &[PathBuf],
+    ) -> Arc<Self> {
+        let record = Record {
+            inputs: script.iter().cloned().collect(),
+            ..Record::default()
+        };
         Arc::new(RunContext {
             script,
             out_dir,
             args,
             backend,
-            record: Mutex::default(),
+            allowed: allow_write.iter().map(|p| absolute(p)).collect(),
+            record: Mutex::new(record),
         })
     }
 
@@ -65,6 +81,38 @@ impl RunContext {
             ))
         })?;
         Ok(self.out_dir.join(name))
+    }
+
+    /// Where `what` (a function's name, for the message) may write `path`: a path inside the
+    /// output folder or an `--allow-write` folder as it is; another relative path inside the
+    /// output folder (`x.csv` is `out/x.csv`); anything else (an absolute path elsewhere, `..` out
+    /// of the folder) is refused.
+    pub fn write_path(&self, what: &str, path: &str) -> ScriptResult<PathBuf> {
+        let p = Path::new(path);
+        let out = absolute(&self.out_dir);
+        let inside = |q: &Path| {
+            let q = absolute(q);
+            q.starts_with(&out) || self.allowed.iter().any(|a| q.starts_with(a))
+        };
+        if inside(p) {
+            return Ok(p.to_path_buf());
+        }
+        let under_out = self.out_dir.join(p);
+        if p.is_relative() && inside(&under_out) {
+            return Ok(under_out);
+        }
+        Err(script_error(format!(
+            "{what}: `{path}` is outside the output folder {}: write into out(...), or allow the folder with --allow-write",
+            self.out_dir.display()
+        )))
+    }
+
+    /// Records a file the script read.
+    pub fn read(&self, path: &Path) {
+        let mut r = self.record();
+        if !r.inputs.iter().any(|p| p == path) {
+            r.inputs.push(path.to_path_buf());
+        }
     }
 
     pub fn wrote(&self, path: &Path) {
@@ -103,6 +151,9 @@ impl RunContext {
         stem: &Path,
         write: impl FnOnce(&mut VtkSeries) -> dembpm_solver::output::Result<Vec<PathBuf>>,
     ) -> Result<(), String> {
+        let stem = &self
+            .write_path("vtk", &stem.to_string_lossy())
+            .map_err(|e| bare_message(&e))?;
         let folder = match stem.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
@@ -150,8 +201,42 @@ impl RunContext {
         for f in &r.outputs {
             manifest.record_output(f);
         }
+        let files: Vec<serde_json::Value> = [("read", &r.inputs), ("written", &r.outputs)]
+            .iter()
+            .flat_map(|(role, paths)| paths.iter().map(move |p| file_entry(role, p)))
+            .collect();
+        manifest.extra.insert("files".into(), files.into());
         for (k, v) in &r.notes {
             manifest.extra.insert(k.clone(), v.clone());
         }
     }
+}
+
+/// `p` from the root, with `.` and `..` resolved as written (the file need not exist yet).
+fn absolute(p: &Path) -> PathBuf {
+    let joined = if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        std::env::current_dir().unwrap_or_default().join(p)
+    };
+    let mut out = PathBuf::new();
+    for c in joined.components() {
+        match c {
+            Component::ParentDir => {
+                out.pop();
+            }
+            Component::CurDir => {}
+            other => out.push(other),
+        }
+    }
+    out
+}
+
+/// One file of the manifest's `files`: its path, whether the run read or wrote it, and the SHA-256
+/// of its content at the end of the run (`()` for a file that is gone).
+fn file_entry(role: &str, path: &Path) -> serde_json::Value {
+    let sha256 = std::fs::read(path)
+        .ok()
+        .map(|bytes| format!("{:x}", Sha256::digest(bytes)));
+    serde_json::json!({ "path": path.display().to_string(), "role": role, "sha256": sha256 })
 }

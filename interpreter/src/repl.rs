@@ -29,6 +29,9 @@ pub struct ReplArgs {
     /// A script argument, as for `dembpm script`. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
     pub set: Vec<(String, Dynamic)>,
+    /// A folder outside the output folder that the session may write into. Repeatable.
+    #[arg(long = "allow-write", value_name = "DIR")]
+    pub allow_write: Vec<PathBuf>,
 }
 
 /// True while `input` has an open bracket or an unfinished string or block comment.
@@ -210,7 +213,13 @@ fn session(
 pub fn run(args: &ReplArgs) -> Result<(), Failure> {
     let library = stdlib::locate();
     let manifest = start_manifest(args.backend)?;
-    let run = RunContext::new(None, args.out.clone(), arguments(&args.set), args.backend);
+    let run = RunContext::new(
+        None,
+        args.out.clone(),
+        arguments(&args.set),
+        args.backend,
+        &args.allow_write,
+    );
     let mut engine = engine::build(run.clone(), library.as_deref().ok());
     if let Ok(lib) = &library {
         preload(&mut engine, lib);

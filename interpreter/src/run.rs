@@ -23,6 +23,10 @@ pub struct ScriptArgs {
     /// parsed, anything else stays text. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
     pub set: Vec<(String, Dynamic)>,
+    /// A folder outside the output folder that the script may write into (every write goes under
+    /// --out otherwise; relative paths are taken there). Repeatable.
+    #[arg(long = "allow-write", value_name = "DIR")]
+    pub allow_write: Vec<PathBuf>,
     /// Print every name scripts can use, one per line, and exit.
     #[arg(long, hide = true)]
     pub list_names: bool,
@@ -113,7 +117,7 @@ pub fn start_manifest(kind: BackendKind) -> Result<Manifest, Failure> {
 }
 
 fn list_names(kind: BackendKind, library: &Result<PathBuf, String>) {
-    let run = RunContext::new(None, PathBuf::from("."), Map::new(), kind);
+    let run = RunContext::new(None, PathBuf::from("."), Map::new(), kind, &[]);
     let engine = engine::build(run, library.as_deref().ok());
     for name in engine::names(&engine, library.as_deref().ok()) {
         println!("{name}");
@@ -172,6 +176,7 @@ pub fn run(args: &ScriptArgs) -> Result<(), Failure> {
         out_dir.clone(),
         arguments(&args.set),
         args.backend,
+        &args.allow_write,
     );
     let engine = engine::build(run.clone(), library.as_deref().ok());
     let mut scope = Scope::new();

@@ -233,8 +233,10 @@ fn text(a: &mut AgglomerateValue) -> String {
 }
 
 fn save(ctx: NativeCallContext, a: &mut AgglomerateValue, path: &str) -> ScriptResult<()> {
-    a.geometry.save(path).or_script()?;
-    RunContext::of(&ctx).wrote(Path::new(path));
+    let run = RunContext::of(&ctx);
+    let file = run.write_path("save", path)?;
+    a.geometry.save(&file).or_script()?;
+    run.wrote(&file);
     Ok(())
 }
 
@@ -318,6 +320,7 @@ pub mod functions {
         opts: Map,
     ) -> ScriptResult<AgglomerateValue> {
         let geometry = Agglomerate::load(path).or_script()?;
+        RunContext::of(&ctx).read(Path::new(path));
         let o = OptionMap::new(
             ctx.engine(),
             "load_agglomerate",
@@ -329,8 +332,9 @@ pub mod functions {
     }
 
     #[rhai_fn(return_raw)]
-    pub fn load_agglomerate(path: &str) -> ScriptResult<AgglomerateValue> {
+    pub fn load_agglomerate(ctx: NativeCallContext, path: &str) -> ScriptResult<AgglomerateValue> {
         let geometry = Agglomerate::load(path).or_script()?;
+        RunContext::of(&ctx).read(Path::new(path));
         Ok(AgglomerateValue {
             geometry: Arc::new(geometry),
             assignment: None,

@@ -36,8 +36,10 @@ fn write_csv(ctx: &NativeCallContext, c: &Curve, path: &str, names: &[String; 2]
     for (x, y) in c.x.iter().zip(&c.y) {
         table.push(&[*x, *y]).or_script()?;
     }
-    table.write(path).or_script()?;
-    RunContext::of(ctx).wrote(Path::new(path));
+    let run = RunContext::of(ctx);
+    let file = run.write_path("save_csv", path)?;
+    table.write(&file).or_script()?;
+    run.wrote(&file);
     Ok(())
 }
 
@@ -89,8 +91,9 @@ pub mod functions {
     }
 
     #[rhai_fn(return_raw)]
-    pub fn read_curve(path: &str) -> ScriptResult<Curve> {
+    pub fn read_curve(ctx: NativeCallContext, path: &str) -> ScriptResult<Curve> {
         let (x, y) = read_two_columns(path).or_script()?;
+        RunContext::of(&ctx).read(Path::new(path));
         Curve::new(x, y).map_err(|e| script_error(format!("read_curve: {path}: {e}")))
     }
 

@@ -109,6 +109,7 @@ pub mod functions {
     pub fn read_json(ctx: NativeCallContext, path: &str) -> ScriptResult<Dynamic> {
         let text =
             std::fs::read_to_string(path).map_err(|e| script_error(format!("read_json: {path}: {e}")))?;
+        RunContext::of(&ctx).read(Path::new(path));
         // The engine's own JSON reader parses numbers with the correctly rounded float parser and
         // accepts an object only: wrapping the file in one admits every JSON value.
         let wrapped = format!("{{\"value\": {text}\n}}");
@@ -135,18 +136,20 @@ pub mod functions {
             )));
         }
         let text = serde_json::to_string_pretty(&json).or_script()? + "\n";
-        replace_atomically(Path::new(path), &text)
-            .map_err(|e| script_error(format!("write_json: {path}: {e}")))?;
-        RunContext::of(&ctx).wrote(Path::new(path));
+        let run = RunContext::of(&ctx);
+        let file = run.write_path("write_json", path)?;
+        replace_atomically(&file, &text).map_err(|e| script_error(format!("write_json: {path}: {e}")))?;
+        run.wrote(&file);
         Ok(())
     }
 
     /// Writes text as it is (a report, a note), replacing the file atomically.
     #[rhai_fn(return_raw)]
     pub fn write_text(ctx: NativeCallContext, path: &str, text: &str) -> ScriptResult<()> {
-        replace_atomically(Path::new(path), text)
-            .map_err(|e| script_error(format!("write_text: {path}: {e}")))?;
-        RunContext::of(&ctx).wrote(Path::new(path));
+        let run = RunContext::of(&ctx);
+        let file = run.write_path("write_text", path)?;
+        replace_atomically(&file, text).map_err(|e| script_error(format!("write_text: {path}: {e}")))?;
+        run.wrote(&file);
         Ok(())
     }
 
@@ -156,14 +159,15 @@ pub mod functions {
 
     /// Creates a folder and any missing parents; one that exists already is fine.
     #[rhai_fn(return_raw)]
-    pub fn create_dir(path: &str) -> ScriptResult<()> {
-        std::fs::create_dir_all(path).map_err(|e| script_error(format!("create_dir: {path}: {e}")))
+    pub fn create_dir(ctx: NativeCallContext, path: &str) -> ScriptResult<()> {
+        let dir = RunContext::of(&ctx).write_path("create_dir", path)?;
+        std::fs::create_dir_all(dir).map_err(|e| script_error(format!("create_dir: {path}: {e}")))
     }
 
     /// Removes a file; `true` if there was one.
     #[rhai_fn(return_raw)]
-    pub fn remove_file(path: &str) -> ScriptResult<bool> {
-        match std::fs::remove_file(path) {
+    pub fn remove_file(ctx: NativeCallContext, path: &str) -> ScriptResult<bool> {
+        match std::fs::remove_file(RunContext::of(&ctx).write_path("remove_file", path)?) {
             Ok(()) => Ok(true),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),
             Err(e) => Err(script_error(format!("remove_file: {path}: {e}"))),
@@ -176,8 +180,10 @@ pub mod functions {
     #[rhai_fn(return_raw)]
     pub fn csv_appender(ctx: NativeCallContext, path: &str, columns: Array) -> ScriptResult<CsvRows> {
         let columns = texts(&ctx, "csv_appender columns", &columns)?;
-        let appender = CsvAppender::resume(path, &columns).or_script()?;
-        RunContext::of(&ctx).wrote(Path::new(path));
+        let run = RunContext::of(&ctx);
+        let file = run.write_path("csv_appender", path)?;
+        let appender = CsvAppender::resume(&file, &columns).or_script()?;
+        run.wrote(&file);
         let all = appender.existing_rows().to_vec();
         Ok(CsvRows {
             file: Arc::new(Mutex::new(Rows { appender, all })),
@@ -242,9 +248,10 @@ pub mod functions {
                 .collect::<ScriptResult<Vec<_>>>()?;
             text.push_str(&(fields.join(",") + "\n"));
         }
-        replace_atomically(Path::new(path), &text)
-            .map_err(|e| script_error(format!("write_csv: {path}: {e}")))?;
-        RunContext::of(&ctx).wrote(Path::new(path));
+        let run = RunContext::of(&ctx);
+        let file = run.write_path("write_csv", path)?;
+        replace_atomically(&file, &text).map_err(|e| script_error(format!("write_csv: {path}: {e}")))?;
+        run.wrote(&file);
         Ok(())
     }
 
@@ -253,9 +260,10 @@ pub mod functions {
     /// name the row it came from. Row k (from 0) is line k + 2 of the file: a blank line inside
     /// the table is a row of the wrong width, not skipped.
     #[rhai_fn(return_raw)]
-    pub fn read_csv(path: &str) -> ScriptResult<Map> {
+    pub fn read_csv(ctx: NativeCallContext, path: &str) -> ScriptResult<Map> {
         let text =
             std::fs::read_to_string(path).map_err(|e| script_error(format!("read_csv: {path}: {e}")))?;
+        RunContext::of(&ctx).read(Path::new(path));
         let fields = |line: &str| -> Vec<String> { line.split(',').map(|f| f.trim().to_string()).collect() };
         let mut lines = text.trim_end().lines();
         let header = fields(lines.next().unwrap_or("").trim_start_matches('\u{feff}'));

@@ -60,8 +60,10 @@ fn draw(ctx: &NativeCallContext, o: &OptionMap, mut spec: PlotSpec) -> ScriptRes
     spec.y_label = o.text_opt("y_label")?.unwrap_or_default();
     spec.x_scale = o.positive_or("x_scale", 1.0)?;
     spec.y_scale = o.positive_or("y_scale", 1.0)?;
+    let run = RunContext::of(ctx);
+    spec.file = run.write_path("plot", &spec.file.to_string_lossy())?;
     plot(&spec).or_script()?;
-    RunContext::of(ctx).wrote(&spec.file);
+    run.wrote(&spec.file);
     Ok(())
 }
 
