@@ -179,6 +179,24 @@ catalogue! {
          s.add_sphere(#{ position: vec3(1.0 * mm, 0, 0), radius: 1.0 * mm, material: glass });\n\
          s.dt = 100.0 * s.critical_dt();\ns.step(1000);", []
         => ["simulation stopped", "likely cause"] at 8;
+    // Found by the fuzzer (interpreter/src/fuzz.rs): these file errors did not name the function.
+    fuzz_read_curve_of_a_missing_file:
+        "read_curve(\"no_such_curve.csv\");", []
+        => ["read_curve:", "no_such_curve.csv"] at 3;
+    fuzz_load_agglomerate_of_a_missing_file:
+        "load_agglomerate(\"no_such.agg\");", []
+        => ["load_agglomerate:", "no_such.agg"] at 3;
+    fuzz_save_csv_onto_a_folder:
+        "create_dir(out(\"taken\"));\ncurve([0.0, 1.0], [0.0, 1.0]).save_csv(out(\"taken\"));", []
+        => ["save_csv:", "taken"] at 4;
+    fuzz_csv_appender_onto_another_header:
+        "write_csv(out(\"t.csv\"), [\"a\"], [[1.0]]);\ncsv_appender(out(\"t.csv\"), [\"b\"]);", []
+        => ["csv_appender:", "t.csv"] at 4;
+    fuzz_agglomerate_save_onto_a_folder:
+        "let bm = bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6, shear_strength: 1.0e6 });\n\
+         let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: glass, bond: bm });\n\
+         create_dir(out(\"taken\"));\nagg.save(out(\"taken\"));", []
+        => ["save:", "taken"] at 6;
 }
 
 /// Command-line mistakes exit with 2 and say what is wrong.

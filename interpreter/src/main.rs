@@ -11,6 +11,8 @@ mod curve;
 mod engine;
 mod errors;
 mod frames;
+#[cfg(test)]
+mod fuzz;
 mod info;
 mod interrupt;
 mod options;

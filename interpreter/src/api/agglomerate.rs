@@ -235,7 +235,9 @@ fn text(a: &mut AgglomerateValue) -> String {
 fn save(ctx: NativeCallContext, a: &mut AgglomerateValue, path: &str) -> ScriptResult<()> {
     let run = RunContext::of(&ctx);
     let file = run.write_path("save", path)?;
-    a.geometry.save(&file).or_script()?;
+    a.geometry
+        .save(&file)
+        .map_err(|e| script_error(format!("save: {e}")))?;
     run.wrote(&file);
     Ok(())
 }
@@ -319,7 +321,7 @@ pub mod functions {
         path: &str,
         opts: Map,
     ) -> ScriptResult<AgglomerateValue> {
-        let geometry = Agglomerate::load(path).or_script()?;
+        let geometry = Agglomerate::load(path).map_err(|e| script_error(format!("load_agglomerate: {e}")))?;
         RunContext::of(&ctx).read(Path::new(path));
         let o = OptionMap::new(
             ctx.engine(),
@@ -333,7 +335,7 @@ pub mod functions {
 
     #[rhai_fn(return_raw)]
     pub fn load_agglomerate(ctx: NativeCallContext, path: &str) -> ScriptResult<AgglomerateValue> {
-        let geometry = Agglomerate::load(path).or_script()?;
+        let geometry = Agglomerate::load(path).map_err(|e| script_error(format!("load_agglomerate: {e}")))?;
         RunContext::of(&ctx).read(Path::new(path));
         Ok(AgglomerateValue {
             geometry: Arc::new(geometry),

@@ -38,7 +38,9 @@ fn write_csv(ctx: &NativeCallContext, c: &Curve, path: &str, names: &[String; 2]
     }
     let run = RunContext::of(ctx);
     let file = run.write_path("save_csv", path)?;
-    table.write(&file).or_script()?;
+    table
+        .write(&file)
+        .map_err(|e| script_error(format!("save_csv: {e}")))?;
     run.wrote(&file);
     Ok(())
 }
@@ -92,7 +94,7 @@ pub mod functions {
 
     #[rhai_fn(return_raw)]
     pub fn read_curve(ctx: NativeCallContext, path: &str) -> ScriptResult<Curve> {
-        let (x, y) = read_two_columns(path).or_script()?;
+        let (x, y) = read_two_columns(path).map_err(|e| script_error(format!("read_curve: {e}")))?;
         RunContext::of(&ctx).read(Path::new(path));
         Curve::new(x, y).map_err(|e| script_error(format!("read_curve: {path}: {e}")))
     }

@@ -182,7 +182,8 @@ pub mod functions {
         let columns = texts(&ctx, "csv_appender columns", &columns)?;
         let run = RunContext::of(&ctx);
         let file = run.write_path("csv_appender", path)?;
-        let appender = CsvAppender::resume(&file, &columns).or_script()?;
+        let appender =
+            CsvAppender::resume(&file, &columns).map_err(|e| script_error(format!("csv_appender: {e}")))?;
         run.wrote(&file);
         let all = appender.existing_rows().to_vec();
         Ok(CsvRows {
