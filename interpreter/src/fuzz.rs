@@ -171,8 +171,8 @@ fn case_script(targets: &[Target], seed: u64, case: u32) -> (String, Vec<String>
     (text, names)
 }
 
-/// Runs `cases` cases from `seed`; the failures, each with its script and message.
-fn fuzz(seed: u64, cases: u32) -> (Vec<String>, u32) {
+/// Runs `cases` cases from `seed` and fails with every failing case, its script and message.
+fn fuzz(seed: u64, cases: u32) {
     let out = std::env::temp_dir().join(format!("dembpm-fuzz-{}", std::process::id()));
     let run = RunContext::new(None, out, Map::new(), BackendKind::Cpu, &[]);
     let library: Option<PathBuf> = stdlib::locate().ok();
@@ -208,30 +208,22 @@ fn fuzz(seed: u64, cases: u32) -> (Vec<String>, u32) {
             }
         }
     }
-    (failures, errors)
-}
-
-#[test]
-fn fuzz_the_script_surface() {
-    let (failures, errors) = fuzz(1, 3000);
-    println!("3000 cases, {errors} ended with a script error");
+    println!("{cases} cases, {errors} ended with a script error");
     assert!(
         failures.is_empty(),
         "{} failing cases:\n{}",
         failures.len(),
         failures.join("\n\n")
     );
+}
+
+#[test]
+fn fuzz_the_script_surface() {
+    fuzz(1, 3000);
 }
 
 #[test]
 #[ignore = "10⁵ cases, some minutes: run with --ignored"]
 fn fuzz_the_script_surface_long() {
-    let (failures, errors) = fuzz(2, 100_000);
-    println!("100000 cases, {errors} ended with a script error");
-    assert!(
-        failures.is_empty(),
-        "{} failing cases:\n{}",
-        failures.len(),
-        failures.join("\n\n")
-    );
+    fuzz(2, 100_000);
 }
