@@ -310,7 +310,7 @@ fn a_killed_rank_names_itself_and_the_batch_and_the_relaunch_finishes_the_study(
     }
     // Rank 0 sets up the next batch before dealing it out (a few tenths of a second); the batch
     // then runs for some three seconds.
-    std::thread::sleep(Duration::from_millis(1000));
+    std::thread::sleep(Duration::from_millis(1500));
     assert_eq!(
         rows(&runs),
         3,
