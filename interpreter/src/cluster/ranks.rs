@@ -22,12 +22,8 @@ use std::sync::Mutex;
 
 #[derive(Serialize, Deserialize)]
 enum Request {
-    /// Run these runs on the backend of `kind`; `batch` numbers the batch for messages.
-    Batch {
-        batch: u64,
-        kind: BackendKind,
-        runs: Vec<SptRun>,
-    },
+    /// Run these runs on the backend of `kind`.
+    Batch { kind: BackendKind, runs: Vec<SptRun> },
     /// Say where you run with the backend of this kind.
     Place(BackendKind),
     /// Rank 0 is done.
@@ -188,7 +184,7 @@ fn serve(job: &mut Job) -> ExitCode {
         let reply = match request {
             Request::Finish => return ExitCode::SUCCESS,
             Request::Place(kind) => Reply::Place(here(&job.place, kind)),
-            Request::Batch { kind, mut runs, .. } => {
+            Request::Batch { kind, mut runs } => {
                 let ran = catch_unwind(AssertUnwindSafe(|| solve(kind, &mut runs, None, &mut |_, _| {})));
                 match ran {
                     Ok(Ok(results)) => Reply::Batch(results),
@@ -242,15 +238,7 @@ fn spread_over(
     }
     let mine = std::mem::take(&mut shares[0]);
     for (rank, share) in shares.into_iter().enumerate().skip(1) {
-        send(
-            &job.world,
-            rank,
-            &Request::Batch {
-                batch,
-                kind,
-                runs: share,
-            },
-        );
+        send(&job.world, rank, &Request::Batch { kind, runs: share });
     }
     let waiting = |from: usize| {
         let rest: Vec<String> = (from..ranks).map(|r| r.to_string()).collect();
