@@ -235,7 +235,8 @@ fn info_lists_every_rank_under_mpirun() {
 }
 
 /// The one-at-a-time study of scripts/sensitivity.rhai: 7 runs in batches of 3, 3 and 1, large
-/// enough (a second or two per batch) to be killed in the middle of one.
+/// enough to be killed in the middle of one (on two cores: about a second to set a batch up,
+/// three to run it).
 fn study_args<'a>(out: &'a str, sensitivity: &'a str) -> Vec<&'a str> {
     vec![
         "script",
@@ -247,7 +248,7 @@ fn study_args<'a>(out: &'a str, sensitivity: &'a str) -> Vec<&'a str> {
         "--set",
         "diameter=1.2",
         "--set",
-        "max_displacement=0.15",
+        "max_displacement=0.3",
         "--set",
         "parameters=youngs,density,breakage_strain",
         "--set",
@@ -308,9 +309,9 @@ fn a_killed_rank_names_itself_and_the_batch_and_the_relaunch_finishes_the_study(
         assert!(start.elapsed() < Duration::from_secs(300), "no batch finished");
         std::thread::sleep(Duration::from_millis(5));
     }
-    // Rank 0 sets up the next batch before dealing it out (a few tenths of a second); the batch
-    // then runs for some three seconds.
-    std::thread::sleep(Duration::from_millis(1500));
+    // Rank 0 builds the next batch's agglomerates before dealing it out (about a second), then
+    // the batch runs for some three seconds: 2.5 s in, it is out.
+    std::thread::sleep(Duration::from_millis(2500));
     assert_eq!(
         rows(&runs),
         3,
@@ -324,8 +325,11 @@ fn a_killed_rank_names_itself_and_the_batch_and_the_relaunch_finishes_the_study(
         stderr.contains("rank 2"),
         "the launcher names the dead rank: {stderr}"
     );
+    // Mostly the kill lands in the second batch; should the machine be slow to deal it out,
+    // rank 0 names the first one, finished.
     assert!(
-        stderr.contains("batch 2 (3 runs over 3 ranks) was out"),
+        stderr.contains("while batch 2 (3 runs over 3 ranks) was out; ranks")
+            || stderr.contains("the last one dealt out, batch 1 (3 runs over 3 ranks), had finished"),
         "rank 0 names the batch: {stderr}"
     );
     let kept = rows(&runs);

@@ -62,8 +62,13 @@ thread_local! {
     static JOB: RefCell<Option<Job>> = const { RefCell::new(None) };
 }
 
-/// What rank 0 is waiting for, for the message when the launcher stops the job (a rank died).
-static IN_FLIGHT: Mutex<Option<String>> = Mutex::new(None);
+/// Where rank 0 stands, for the message when the launcher stops the job (a rank died): which
+/// batch is out and which ranks have not answered, or which batch was the last to finish.
+static STANDING: Mutex<String> = Mutex::new(String::new());
+
+fn stand(what: String) {
+    *STANDING.lock().unwrap_or_else(|e| e.into_inner()) = what;
+}
 
 /// The variables the common launchers set in each process they start: Open MPI's mpirun, the PMI
 /// of MPICH, Intel MPI and Slurm's srun, and PMIx. A process started by hand has none of them and
@@ -128,17 +133,18 @@ fn share_the_node(place: &Place) {
 }
 
 /// When one rank dies, the launcher stops the others with SIGTERM and names the dead rank; rank 0
-/// adds which batch was out and which ranks still had it, so the user knows what to rerun.
+/// adds which batch was out and which ranks still had it (or which batch had finished last), so
+/// the user knows where the job stood.
 fn name_the_batch_when_stopped() {
     let Ok(mut signals) = signal_hook::iterator::Signals::new([signal_hook::consts::SIGTERM]) else {
         return;
     };
     std::thread::spawn(move || {
         if signals.forever().next().is_some() {
-            let flight = IN_FLIGHT.lock().map(|f| f.clone()).unwrap_or(None);
-            match flight {
-                Some(what) => eprintln!("error: the job was stopped while {what}"),
-                None => eprintln!("error: the job was stopped (SIGTERM)"),
+            let standing = STANDING.lock().map(|s| s.clone()).unwrap_or_default();
+            match standing.as_str() {
+                "" => eprintln!("error: the job was stopped (SIGTERM) before any batch was dealt out"),
+                what => eprintln!("error: the job was stopped {what}"),
             }
             std::process::exit(143);
         }
@@ -242,8 +248,8 @@ fn spread_over(
     }
     let waiting = |from: usize| {
         let rest: Vec<String> = (from..ranks).map(|r| r.to_string()).collect();
-        *IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!(
-            "batch {batch} ({n} runs over {ranks} ranks) was out; ranks {} had not answered",
+        stand(format!(
+            "while batch {batch} ({n} runs over {ranks} ranks) was out; ranks {} had not answered",
             rest.join(", ")
         ));
     };
@@ -267,7 +273,9 @@ fn spread_over(
         answers.push(answer);
         waiting(rank + 1);
     }
-    *IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner()) = None;
+    stand(format!(
+        "between batches; the last one dealt out, batch {batch} ({n} runs over {ranks} ranks), had finished"
+    ));
     // Deal the results back: the j-th result of rank r is run r + j·ranks.
     let mut dealt: Vec<std::vec::IntoIter<Result<SptResult, SolverError>>> = Vec::new();
     for answer in answers {
