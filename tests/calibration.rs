@@ -337,12 +337,8 @@ fn an_interrupted_sweep_resumes_without_losing_or_repeating_rows() {
 /// skips it with `failed: "skip"`; once it succeeds its row is written and the record removed.
 #[test]
 fn a_failed_sweep_run_is_recorded_and_retried_not_counted_as_done() {
-    let source = r#"
+    let body = r#"
         import "sweep" as sweep;
-        let m = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
-        let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
-        let bm = bond_model("elastic", #{ youngs: 502.0 * MPa, poisson: 0.2, tensile_strength: 1.0 * MPa,
-                                          shear_strength: 1.0 * MPa });
         let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: m, bond: bm });
         let fix = arg("fix", false);
         let runner = |batch| {
@@ -359,6 +355,7 @@ fn a_failed_sweep_run_is_recorded_and_retried_not_counted_as_done() {
         print(`${rows.len()} sets; failed: ${rows.filter(|r| "error" in r).map(|r| r.index)}`);
         print(`force of set 2 is NaN: ${rows[2].breakage_force.is_nan}`);
     "#;
+    let source = format!("{}{body}", cli::PORAVER_STEEL_BOND);
     let dir = scratch("calibration-sweep-failed");
     std::fs::write(dir.join("failing.rhai"), source).unwrap();
     let args = |extra: &[&'static str]| {

@@ -396,11 +396,7 @@ fn rig_effects_change_the_run_and_are_recorded() {
 #[test]
 fn a_failed_batch_member_yields_a_map_with_error() {
     let dir = scratch("batch_error");
-    let source = r#"
-        let m = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
-        let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
-        let bm = bond_model("elastic", #{ youngs: 502.0 * MPa, poisson: 0.2, tensile_strength: 1.0 * MPa,
-                                          shear_strength: 1.0 * MPa });
+    let body = r#"
         let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: m, bond: bm });
         let good = #{ agglomerate: agg, plate_material: steel, speed: 1.0, max_displacement: 0.01 * mm,
                       contact: #{ restitution: 0.5, sliding_friction: 0.5 } };
@@ -409,7 +405,8 @@ fn a_failed_batch_member_yields_a_map_with_error() {
         let r = run_spt_batch([good, bad]);
         print(`${"error" in r[0]} ${r[1].error}`);
     "#;
-    let run = script(&dir, "batch_error.rhai", source, &[]);
+    let source = format!("{}{body}", cli::PORAVER_STEEL_BOND);
+    let run = script(&dir, "batch_error.rhai", &source, &[]);
     assert_eq!(run.code, 0, "{}", run.all());
     assert!(
         run.stdout.contains("false no interaction defined"),

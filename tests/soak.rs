@@ -78,11 +78,8 @@ fn a_million_steps_keep_the_memory_flat() {
 
 /// 64 tests of 0.8 mm agglomerates (seeds 1–64); number 20 has no contact between its materials,
 /// so the solver refuses to run it.
-const WIDE: &str = r#"let m = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
-let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
-let bm = bond_model("elastic", #{ youngs: 502.0 * MPa, poisson: 0.2, tensile_strength: 1.0 * MPa,
-                                  shear_strength: 1.0 * MPa });
-let runs = [];
+/// After cli::PORAVER_STEEL_BOND.
+const WIDE: &str = r#"let runs = [];
 for k in 0..64 {
     let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: m, bond: bm, seed: k + 1 });
     let run = #{ agglomerate: agg, plate_material: steel, speed: 1.0, max_displacement: 0.01 * mm,
@@ -106,7 +103,8 @@ print(`same: ${same} of 63`);
 #[test]
 fn one_failing_scene_in_a_batch_of_64_leaves_the_others_alone() {
     let dir = scratch("soak-wide");
-    let run = script(&dir, "wide.rhai", WIDE, &["--backend", "cpu"]);
+    let source = format!("{}{WIDE}", cli::PORAVER_STEEL_BOND);
+    let run = script(&dir, "wide.rhai", &source, &["--backend", "cpu"]);
     assert_eq!(run.code, 0, "{}", run.all());
     assert!(
         run.stdout.contains("in the batch: no interaction defined"),

@@ -152,3 +152,11 @@ pub fn measured_curve(dir: &Path, peak: f64, reach: f64, after: f64, points: usi
     std::fs::write(&path, text).unwrap();
     path
 }
+
+/// Rhai lines that define `m` (Poraver), `steel` and `bm` (an elastic bond of 1 MPa strengths):
+/// the start of the batch, sweep and soak scripts that compress small LF agglomerates.
+pub const PORAVER_STEEL_BOND: &str = r#"let m = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
+let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
+let bm = bond_model("elastic", #{ youngs: 502.0 * MPa, poisson: 0.2, tensile_strength: 1.0 * MPa,
+                                  shear_strength: 1.0 * MPa });
+"#;
