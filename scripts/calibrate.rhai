@@ -75,15 +75,16 @@ fn with_values(fixed, names, x) {
     p
 }
 
-// A failed simulation scores ten times the distance of a test that carries no force at all: worse
-// than any real curve, yet finite so the fit goes on.
+// A failed simulation is handed to the fit as such (its result map with `error`); the fit scores it
+// ten times the distance of a test that carries no force at all, worse than any real curve, yet
+// finite so the fit goes on, and lists it under `failures`.
 let flat = curve([measured.x[0], measured.x[measured.len - 1]], [0.0, 0.0]);
 let penalty = 10.0 * objective::l2(measured, flat, points);
 let score = |r| if "error" in r { penalty } else { objective::l2(measured, r.curve, points) };
 
 let objective_fn = |swarm| {
     let results = lf::spt_batch(swarm.map(|x| with_values(fixed, names, x)), rig);
-    results.map(score)
+    results.map(|r| if "error" in r { r } else { score.call(r) })
 };
 
 let checkpoint = out("fit_checkpoint.json");
@@ -94,7 +95,7 @@ let best = refine::fit(objective_fn, #{
     seed: arg("seed", 1), inertia: arg("inertia", 0.72), cognitive: arg("cognitive", 1.49),
     social: arg("social", 1.49), max_evaluations: arg("max_evaluations", 100),
     x_tol: arg("x_tol", 1.0e-4), restarts: arg("restarts", 4), target: arg("target", 0.0),
-    checkpoint: checkpoint });
+    checkpoint: checkpoint, failed: "penalty", penalty: penalty });
 let wall = clock.elapsed;
 refine::save_history(best, out("convergence"), "LF calibration: best objective against the tests run");
 
@@ -124,7 +125,7 @@ let report = #{
     breakage_force_error: (r.breakage_force - peak.y) / peak.y,
     breakage_displacement_error: (r.breakage_displacement - peak.x) / peak.x,
     inertia_number: r.inertia_number, evaluations: best.evaluations, stop: best.stop,
-    stages: best.stages, simulations_per_s: per_second, wall_s: wall, rig: rig
+    stages: best.stages, failures: best.failures, simulations_per_s: per_second, wall_s: wall, rig: rig
 };
 for k in 0..names.len() {
     report.fitted[names[k]] = best.x[k];

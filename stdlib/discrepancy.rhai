@@ -94,13 +94,7 @@ private fn normal(u1, u2) {
 }
 
 private fn checked_options(opts) {
-    let o = data_defaults();
-    for key in opts.keys() {
-        if !(key in o) {
-            throw `discrepancy::make_data: unknown option ``${key}`` (known: ${o.keys()})`;
-        }
-    }
-    o.mixin(opts);
+    let o = merge_options("discrepancy::make_data", opts, data_defaults());
     let library = effect_names();
     if o.effect == "draw" {
         // The library and "none", equally likely.
@@ -168,6 +162,7 @@ private fn in_mm(length) {
 // (keep it elsewhere): `#{ effect, effect_parameters, youngs, breakage_strain, agglomerate_seeds
 // (one per file), files, speeds, replicates, noise, seed }`.
 fn make_data(dir, opts) {
+    expect("discrepancy::make_data", "dir", dir, "string");
     let o = checked_options(opts);
     if dir == out_dir() || dir == out_dir() + "/" {
         throw `discrepancy::make_data: ${dir} is the run's output folder, whose manifest names the run's arguments; use a folder inside it`;
@@ -252,6 +247,7 @@ private fn number_in(where, column, text) {
 // appearance); `notes` says where a group has one curve only: its noise must then come from the
 // curve itself.
 fn read_data(dir) {
+    expect("discrepancy::read_data", "dir", dir, "string");
     let index = `${dir}/index.csv`;
     if !file_exists(index) {
         throw `discrepancy::read_data: ${dir}: no index.csv (one row per curve: ${index_columns()})`;
@@ -360,6 +356,9 @@ fn read_data(dir) {
 // Returns `#{ grid, residual, noise, noise_from, regimes: [#{ name, from, to, points, rms, mean,
 // z, runs, runs_z, systematic }], total_rms }`.
 fn locate(measured, simulated, n) {
+    expect("discrepancy::locate", "measured", measured, "array of curves");
+    expect("discrepancy::locate", "simulated", simulated, "curve or array of curves");
+    expect("discrepancy::locate", "n", n, "integer");
     if measured.len() == 0 {
         throw "discrepancy::locate: no measured curve";
     }
@@ -522,13 +521,7 @@ fn workflow_defaults() {
 }
 
 private fn workflow_options(opts) {
-    let o = workflow_defaults();
-    for key in opts.keys() {
-        if !(key in o) {
-            throw `discrepancy::run: unknown option ``${key}`` (known: ${o.keys()})`;
-        }
-    }
-    o.mixin(opts);
+    let o = merge_options("discrepancy::run", opts, workflow_defaults());
     let library = effect_names();
     for e in o.effects {
         if !(e in library) {
@@ -745,6 +738,7 @@ private fn separating(simulate_at, problem, a, b) {
 // with the measurement that would separate them), and shows the gap before and after. Options:
 // workflow_defaults(). Returns the map written to discrepancy.json.
 fn run(dir, opts) {
+    expect("discrepancy::run", "dir", dir, "string");
     let o = workflow_options(opts);
     if o.report != "" { create_dir(o.report); }
     let data = read_data(dir);

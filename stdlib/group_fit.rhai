@@ -56,6 +56,8 @@ private fn mean_of(ys, rows) {
 // The noise of a lone curve (or residual) on a grid, from its high-frequency part:
 // sd(second differences) / √6, since for white noise a second difference has variance 6σ².
 fn curve_noise(y) {
+    expect("group_fit::curve_noise", "y", y, "array of numbers");
+    if y.len() < 3 { throw `group_fit::curve_noise: ``y`` has ${y.len()} values; at least 3`; }
     let ss = 0.0;
     for i in 1..y.len() - 1 { ss += (y[i + 1] - 2.0 * y[i] + y[i - 1]) ** 2; }
     sqrt(ss / (y.len() - 2).to_float() / 6.0)
@@ -70,6 +72,9 @@ fn curve_noise(y) {
 // `held` (indices into ys), `fit_mean`, `held_mean` (or ()), `mean`, `sd` (the replicates' standard
 // deviation at each point; a lone curve's own noise), `m`, `files`.
 fn problem(data, o) {
+    expect("group_fit::problem", "data", data, "map with curves");
+    expect("group_fit::problem", "data.curves", data.curves, "array of maps with group, model, file, curve, diameter, primary_diameter, speed");
+    expect("group_fit::problem", "o", o, "map with points");
     let count = 0;
     for c in data.curves { count = count.max(c.group + 1); }
     let groups = [];
@@ -136,6 +141,12 @@ fn problem(data, o) {
 // adhesion's force range. Returns [#{ name, effect, key, low, high, weakest (an effect's
 // parameters only), log }], values in coordinates.
 fn coordinates(bounds, effect, ranges, bond_strength) {
+    expect("group_fit::coordinates", "bounds", bounds, "map with youngs, breakage_strain");
+    expect("group_fit::coordinates", "bounds.youngs", bounds.youngs, "range");
+    expect("group_fit::coordinates", "bounds.breakage_strain", bounds.breakage_strain, "range");
+    expect("group_fit::coordinates", "effect", effect, "string");
+    expect("group_fit::coordinates", "ranges", ranges, "map");
+    expect("group_fit::coordinates", "bond_strength", bond_strength, "number");
     let spec = [];
     for key in ["youngs", "breakage_strain"] {
         let b = bounds[key];
@@ -161,10 +172,18 @@ fn coordinates(bounds, effect, ranges, bond_strength) {
 }
 
 // The optimiser's box of a coordinate list.
-fn box_of(spec) { spec.map(|c| [c.low, c.high]) }
+fn box_of(spec) {
+    expect("group_fit::box_of", "spec", spec, "array of maps with low, high");
+    spec.map(|c| [c.low, c.high])
+}
 
 // The model at coordinates x: #{ parameters: #{ youngs, breakage_strain }, effects: #{ name: #{..} } }.
 fn model_at(spec, x) {
+    expect("group_fit::model_at", "spec", spec, "array of maps with effect, key, log");
+    expect("group_fit::model_at", "x", x, "array of numbers");
+    if x.len() != spec.len() {
+        throw `group_fit::model_at: ``x`` has ${x.len()} values for ${spec.len()} coordinates`;
+    }
     let m = #{ parameters: #{}, effects: #{} };
     for k in 0..spec.len() {
         let c = spec[k];
@@ -181,6 +200,9 @@ fn model_at(spec, x) {
 
 // The bond strength E·ε_break·π(d_b/2)² of a model [N]: the force one bond carries as it breaks.
 fn bond_strength(m, primary_diameter) {
+    expect("group_fit::bond_strength", "m", m, "map with parameters");
+    expect("group_fit::bond_strength", "m.parameters", m.parameters, "map with youngs, breakage_strain");
+    expect("group_fit::bond_strength", "primary_diameter", primary_diameter, "number");
     let radius = 0.5 * lf::parameters().bond_diameter_ratio * primary_diameter;
     m.parameters.youngs * m.parameters.breakage_strain * PI() * radius * radius
 }
@@ -198,6 +220,10 @@ private fn fingerprint(problem, o) {
 // The cache of simulations, read from `path` if it holds one of the same problem and settings
 // ("" for a cache in memory only); `fresh` ignores an existing file.
 fn cache(problem, o, path, fresh) {
+    expect("group_fit::cache", "problem", problem, "map with groups");
+    expect("group_fit::cache", "o", o, "map with specimens, seed, points, sample_spacing, dt_safety, stop_fraction");
+    expect("group_fit::cache", "path", path, "string");
+    expect("group_fit::cache", "fresh", fresh, "bool");
     let c = #{ path: path, fingerprint: fingerprint(problem, o), models: #{}, simulations: 0,
                seconds: 0.0 };
     if path != "" && file_exists(path) && !fresh {
@@ -231,6 +257,10 @@ private fn specimen(model, g, k, o) {
 // problem with a `tag` (tests at other conditions than those measured) keeps its own entries.
 // Returns #{ cache (updated), sims }.
 fn simulate(cache, problem, o, models) {
+    expect("group_fit::simulate", "cache", cache, "map with path, fingerprint, models, simulations, seconds");
+    expect("group_fit::simulate", "problem", problem, "map with groups");
+    expect("group_fit::simulate", "o", o, "map with specimens, seed, sample_spacing, dt_safety, stop_fraction");
+    expect("group_fit::simulate", "models", models, "array of maps with parameters, effects");
     let todo = [];
     let runs = [];
     let tag = problem.tag ?? "";
@@ -289,6 +319,9 @@ private fn set_mean(group, set) {
 // simulation over every group that has curves in that set; failed_misfit() for a failed simulation,
 // () where the set is empty.
 fn misfit(problem, sim, set) {
+    expect("group_fit::misfit", "problem", problem, "map with groups");
+    expect("group_fit::misfit", "sim", sim, "map with curves, error");
+    expect("group_fit::misfit", "set", set, "string");
     if sim.error != "" { return failed_misfit(); }
     let ss = 0.0;
     let count = 0;
@@ -306,6 +339,9 @@ fn misfit(problem, sim, set) {
 
 // The points and residuals of `set` against a simulation, group after group.
 fn residuals(problem, sim, set) {
+    expect("group_fit::residuals", "problem", problem, "map with groups");
+    expect("group_fit::residuals", "sim", sim, "map with curves");
+    expect("group_fit::residuals", "set", set, "string");
     let r = [];
     for g in 0..problem.groups.len() {
         let group = problem.groups[g];
@@ -322,6 +358,8 @@ fn residuals(problem, sim, set) {
 // (pooled over the groups) falls below 1/e, at least 1. Specimen scatter is smooth along a curve, so
 // neighbouring residuals are not independent; points / length is the number of independent ones.
 fn correlation_length(parts) {
+    expect("group_fit::correlation_length", "parts", parts, "array of arrays");
+    if parts.len() == 0 { throw "group_fit::correlation_length: `parts` is empty"; }
     let n = parts[0].len();
     let c0 = 0.0;
     for p in parts { for v in p { c0 += v * v; } }

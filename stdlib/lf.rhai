@@ -41,15 +41,16 @@ fn rig() {
        sample_spacing: 1.0e-6, dt_safety: 0.1, stop_fraction: 0.08, effects: #{} }
 }
 
-private fn checked(p, defaults, what) {
-    for key in p.keys() {
-        if !(key in defaults) {
-            throw `lf: unknown ${what} ``${key}`` (known: ${defaults.keys()})`;
-        }
+
+// What `make` returns; its error names the settings of spt_options it was made from, since the
+// bindings name their own keys (sliding_friction for friction_plate, yield_stress for the product
+// yield_fraction · youngs · breakage_strain).
+private fn made_from(keys, make) {
+    try {
+        make.call()
+    } catch (e) {
+        throw `lf::spt_options: from ${keys}: ${e}`;
     }
-    let all = defaults;
-    all.mixin(p);
-    all
 }
 
 private fn bond(p) {
@@ -64,17 +65,23 @@ private fn bond(p) {
 // (missing keys take rig()). Unknown keys are an error: a misspelt parameter would otherwise be
 // varied without effect.
 fn spt_options(p, r) {
-    let p = checked(p, parameters(), "parameter");
-    let r = checked(r, rig(), "rig setting");
-    let poraver = material("poraver", #{ density: p.density, youngs: p.youngs, poisson: p.poisson });
+    let p = merge_options("lf::spt_options: parameters", p, parameters());
+    let r = merge_options("lf::spt_options: rig", r, rig());
+    let poraver = made_from(["density", "youngs", "poisson"],
+                            || material("poraver", #{ density: p.density, youngs: p.youngs, poisson: p.poisson }));
     // Structural steel plates (docs/parameters.md).
     let steel = material("steel", #{ density: 7850.0, youngs: 210.0e9, poisson: 0.3 });
     let s = scene(#{ seed: r.seed });
-    s.interaction(poraver, poraver, #{ restitution: p.restitution, sliding_friction: p.friction_particles });
-    s.interaction(poraver, steel, #{ restitution: p.restitution, sliding_friction: p.friction_plate });
-    let agg = agglomerate_lf(#{ diameter: r.diameter, primary_diameter: r.primary_diameter,
-                                material: poraver, bond: bond(p),
-                                bond_diameter_ratio: p.bond_diameter_ratio, seed: r.seed });
+    made_from(["restitution", "friction_particles"], || s.interaction(poraver, poraver,
+              #{ restitution: p.restitution, sliding_friction: p.friction_particles }));
+    made_from(["restitution", "friction_plate"], || s.interaction(poraver, steel,
+              #{ restitution: p.restitution, sliding_friction: p.friction_plate }));
+    let bm = made_from(["youngs", "poisson", "breakage_strain", "yield_fraction", "compression_ratio",
+                        "shear_yield_fraction", "weakening"], || bond(p));
+    let agg = made_from(["diameter", "primary_diameter", "bond_diameter_ratio", "seed"],
+                        || agglomerate_lf(#{ diameter: r.diameter, primary_diameter: r.primary_diameter,
+                                             material: poraver, bond: bm,
+                                             bond_diameter_ratio: p.bond_diameter_ratio, seed: r.seed }));
     #{ agglomerate: agg, plate_material: steel, scene: s, seed: r.seed, speed: r.speed,
        max_displacement: r.max_displacement, sample_spacing: r.sample_spacing,
        dt_safety: r.dt_safety, stop_fraction: r.stop_fraction, effects: r.effects }
@@ -83,6 +90,8 @@ fn spt_options(p, r) {
 // One single-particle test per parameter map, as one batch (all CPU cores or one GPU
 // submission). Returns the result maps of rigs::spt_batch, in order.
 fn spt_batch(sets, r) {
+    expect("lf::spt_batch", "sets", sets, "array of maps");
+    expect("lf::spt_batch", "r", r, "map");
     rigs::spt_batch(sets.map(|p| spt_options(p, r)))
 }
 
@@ -102,6 +111,16 @@ fn parameters_from_args() {
 // where a study has its own, e.g. #{ speed: 0.25 }.
 fn rig_from_args(defaults) {
     let d = rig();
+    expect("lf::rig_from_args", "defaults", defaults, "map");
+    let known = ["diameter", "primary_diameter", "max_displacement", "sample_spacing", "speed",
+                 "dt_safety", "stop_fraction", "agglomerate_seed"];
+    for key in defaults.keys() {
+        if !known.contains(key) {
+            throw `lf::rig_from_args: unknown key ``${key}`` (known keys: ${known})`;
+        }
+        let kind = if key == "agglomerate_seed" { "integer or ()" } else { "number or ()" };
+        expect("lf::rig_from_args", key, defaults[key], kind);
+    }
     let mm = 1.0e-3;
     let stop = given(defaults, "stop_fraction", d.stop_fraction);
     #{

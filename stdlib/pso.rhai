@@ -19,6 +19,8 @@
 // iteration; a later call with the same settings continues from it and ends with exactly the
 // result an uninterrupted run gives. `iterations` may grow between calls.
 
+import "objective" as objective;
+
 // Purposes of the draws (the last counter word), so that no two uses share a number.
 private fn initial_position() { 0 }
 private fn initial_velocity() { 1 }
@@ -31,13 +33,17 @@ private fn social_draw() { 3 }
 // fling a particle far outside the box, and a reflection at a bound always lands inside it.
 private fn settings(opts) {
     let known = ["bounds", "particles", "iterations", "seed", "inertia", "cognitive", "social",
-                 "max_velocity", "checkpoint"];
+                 "max_velocity", "checkpoint", "failed", "retries", "penalty"];
     for key in opts.keys() {
         if !known.contains(key) {
             throw `pso::minimize: unknown key ``${key}`` (known keys: ${known})`;
         }
     }
-    if !("bounds" in opts) || opts.bounds.len() == 0 {
+    for key in ["inertia", "cognitive", "social", "max_velocity"] {
+        if opts[key] != () { expect("pso::minimize", key, opts[key], "number"); }
+    }
+    if opts.checkpoint != () { expect("pso::minimize", "checkpoint", opts.checkpoint, "string"); }
+    if !("bounds" in opts) || type_of(opts.bounds) != "array" || opts.bounds.len() == 0 {
         throw "pso::minimize: `bounds` must be a non-empty array of [low, high] pairs";
     }
     let bounds = [];
@@ -57,7 +63,9 @@ private fn settings(opts) {
         cognitive: (opts.cognitive ?? 1.49).to_float(),
         social: (opts.social ?? 1.49).to_float(),
         max_velocity: (opts.max_velocity ?? 0.5).to_float(),
-        checkpoint: opts.checkpoint ?? ""
+        checkpoint: opts.checkpoint ?? "",
+        // Not part of the fingerprint: a run stopped by a failure may go on with another policy.
+        policy: objective::failure_policy("pso::minimize", opts)
     };
     for key in ["particles", "iterations", "seed"] {
         if type_of(o[key]) != "i64" || o[key] < 0 {
@@ -85,7 +93,7 @@ private fn same_settings(a, b) {
 
 private fn fresh_state(o) {
     #{ version: 1, settings: fingerprint(o), done: 0, x: [], v: [], best_x: [], best_f: [],
-       g: [], gf: 0.0, history: [], seconds: [], evaluations: 0 }
+       g: [], gf: 0.0, history: [], seconds: [], evaluations: 0, failures: [] }
 }
 
 private fn load_or_start(o) {
@@ -96,6 +104,7 @@ private fn load_or_start(o) {
     if type_of(s) != "map" || s.version != 1 {
         throw `pso::minimize: ${o.checkpoint} is not a checkpoint of this version; remove it`;
     }
+    s.failures = s.failures ?? [];
     if !same_settings(s.settings, fingerprint(o)) {
         throw `pso::minimize: the checkpoint ${o.checkpoint} was written with other settings ` +
               `(${s.settings.to_json()}); remove it or choose another file`;
@@ -155,22 +164,6 @@ private fn move_swarm(o, s) {
     s
 }
 
-private fn evaluate(objective, o, swarm) {
-    let values = objective.call(swarm);
-    if type_of(values) != "array" || values.len() != swarm.len() {
-        throw `pso::minimize: the objective must return an array of ${swarm.len()} values, got ${values}`;
-    }
-    let f = [];
-    for k in 0..values.len() {
-        let y = values[k];
-        if !(type_of(y) == "f64" || type_of(y) == "i64") || !y.to_float().is_finite {
-            throw `pso::minimize: the objective gave ${y} for member ${k} (${swarm[k]}); ` +
-                  "return a large finite penalty for a failed simulation";
-        }
-        f.push(y.to_float());
-    }
-    f
-}
 
 // Personal and swarm bests after an evaluation; ties keep the earlier best, so the outcome does
 // not depend on anything but the values.
@@ -196,7 +189,9 @@ private fn update_bests(s, f) {
 private fn iterate(objective, o, s) {
     s = if s.done == 0 { initial_swarm(o, s) } else { move_swarm(o, s) };
     let clock = timestamp();
-    let f = evaluate(objective, o, s.x);
+    let scored = objective::scores("pso::minimize", objective, s.x, o.policy);
+    let f = scored.f;
+    s.failures += scored.failures;
     s.seconds.push(clock.elapsed);
     s = update_bests(s, f);
     s.history.push(s.gf);
@@ -210,21 +205,35 @@ private fn iterate(objective, o, s) {
 
 // Minimises `objective` over the box `bounds`. Options: bounds (required), particles (16),
 // iterations (30), seed (1), inertia (0.72), cognitive (1.49), social (1.49), max_velocity (0.5
-// of the range), checkpoint (a JSON file; "" for none). Returns #{ x, f, history (best f after
-// each iteration), seconds (wall time of each objective call), evaluations, iterations }.
+// of the range), checkpoint (a JSON file; "" for none), failed, retries, penalty (what a failed
+// evaluation does: objective::failure_policy). The objective returns, per member, a finite number
+// or a failure (a map with `error`). Returns #{ x, f, history (best f after each iteration),
+// seconds (wall time of each objective call), evaluations, iterations, failures ([#{ x, error }]
+// scored with the penalty) }.
 fn minimize(objective, opts) {
+    expect("pso::minimize", "objective", objective, "function");
+    expect("pso::minimize", "opts", opts, "map");
     let o = settings(opts);
     let s = load_or_start(o);
     while s.done < o.iterations {
         s = iterate(objective, o, s);
     }
     #{ x: s.g, f: s.gf, history: s.history, seconds: s.seconds, evaluations: s.evaluations,
-       iterations: s.done }
+       iterations: s.done, failures: s.failures }
 }
 
 // Writes the convergence of a result of minimize() as `stem`.csv (iteration, best_f,
 // objective_s, evaluations_per_s) and `stem`.png / .svg (best f against the iteration).
 fn save_history(result, stem, title) {
+    expect("pso::save_history", "result", result, "map with history, seconds, evaluations");
+    expect("pso::save_history", "result.history", result.history, "array of numbers");
+    expect("pso::save_history", "result.seconds", result.seconds, "array of numbers");
+    expect("pso::save_history", "result.evaluations", result.evaluations, "integer");
+    expect("pso::save_history", "stem", stem, "string");
+    expect("pso::save_history", "title", title, "string");
+    if result.history.len() == 0 || result.seconds.len() != result.history.len() {
+        throw `pso::save_history: ``result`` has ${result.history.len()} history values and ${result.seconds.len()} seconds; it must be a result of pso::minimize`;
+    }
     let n = result.history.len();
     let per_iteration = result.evaluations / n;
     let rows = [];

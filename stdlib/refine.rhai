@@ -24,6 +24,7 @@
 // the logged one, the rest of the log is dropped.
 
 import "pso" as pso;
+import "objective" as objective;
 
 // Nelder and Mead's (1965) coefficients as Lagarias et al. (1998) state them: reflection,
 // expansion, contraction, shrink.
@@ -103,9 +104,10 @@ private fn checked_step(step, n, what) {
 
 // --- The log of objective calls (the checkpoint) ---
 
-private fn open_log(path, settings, what) {
+private fn open_log(path, settings, what, policy) {
+    expect(what, "checkpoint", path, "string");
     let log = #{ path: path, settings: settings, what: what, calls: [], next: 0, evaluations: 0,
-                 seconds: 0.0 };
+                 seconds: 0.0, policy: policy };
     if path != "" && file_exists(path) {
         let saved = read_json(path);
         if type_of(saved) != "map" || saved.version != 1 || saved.kind != what {
@@ -135,20 +137,14 @@ private fn evaluate(objective, points) {
         this.calls.truncate(this.next);
     }
     let clock = timestamp();
-    let values = objective.call(points);
+    // A call with a failure that the policy does not score stops the fit here, before it is
+    // logged: a rerun evaluates it again.
+    let scored = objective::scores(this.what, objective, points, this.policy);
     let seconds = clock.elapsed;
-    if type_of(values) != "array" || values.len() != points.len() {
-        throw `${this.what}: the objective must return an array of ${points.len()} values, got ${values}`;
-    }
-    let f = [];
-    for k in 0..values.len() {
-        if !is_number(values[k]) {
-            throw `${this.what}: the objective gave ${values[k]} for ${points[k]}; ` +
-                  "return a large finite penalty for a failed simulation";
-        }
-        f.push(values[k].to_float());
-    }
-    this.calls.push(#{ x: points, f: f, seconds: seconds });
+    let f = scored.f;
+    let entry = #{ x: points, f: f, seconds: seconds };
+    if scored.failures.len() > 0 { entry.failures = scored.failures; }
+    this.calls.push(entry);
     this.next += 1;
     this.seconds += seconds;
     if this.path != "" {
@@ -156,6 +152,13 @@ private fn evaluate(objective, points) {
                                  calls: this.calls });
     }
     f
+}
+
+// The failures the log's calls so far scored with the penalty: [#{ x, error }].
+private fn failures_of(log) {
+    let all = [];
+    for k in 0..log.next { all += log.calls[k].failures ?? []; }
+    all
 }
 
 // --- Nelder–Mead in scaled coordinates ---
@@ -321,13 +324,14 @@ private fn nelder_mead_settings(opts, n, what) {
 // dimension), x_tol (1e-4: stop once every vertex lies within this fraction of each range of the
 // best), f_tol (0: or once the vertices' values lie within this), target (stop once f <= target),
 // max_evaluations (200 per dimension), f0 (the value at x0 if known: saves an evaluation),
-// checkpoint (a JSON file; "" for none). Returns #{ x, f, evaluations, iterations, stop
-// ("converged", "target" or "budget"), history (best f after each objective call), size (the
-// final simplex size, scaled) }.
+// checkpoint (a JSON file; "" for none), failed, retries, penalty (objective::failure_policy).
+// Returns #{ x, f, evaluations, iterations, stop ("converged", "target" or "budget"), history
+// (best f after each objective call), size (the final simplex size, scaled), failures }.
 fn nelder_mead(objective, x0, opts) {
+    expect("refine::nelder_mead", "objective", objective, "function");
     let what = "refine::nelder_mead";
     checked_keys(opts, ["bounds", "step", "x_tol", "f_tol", "target", "max_evaluations", "f0",
-                        "checkpoint"], what);
+                        "checkpoint", "failed", "retries", "penalty"], what);
     let bounds = checked_bounds(opts, what);
     let n = bounds.len();
     if type_of(x0) != "array" || x0.len() != n || !x0.all(is_number) {
@@ -346,10 +350,10 @@ fn nelder_mead(objective, x0, opts) {
         f0 = f0.to_float();
         settings.f0 = f0;
     }
-    let log = open_log(opts.checkpoint ?? "", settings, what);
+    let log = open_log(opts.checkpoint ?? "", settings, what, objective::failure_policy(what, opts));
     let r = nelder_mead_on(log, objective, o, to_unit(x0, bounds), f0, budget);
     #{ x: to_box(r.u, bounds), f: r.f, evaluations: r.evaluations, iterations: r.iterations,
-       stop: r.stop, history: r.history, size: r.size }
+       stop: r.stop, history: r.history, size: r.size, failures: failures_of(r.log) }
 }
 
 // --- Swarm, then Nelder–Mead, restarted ---
@@ -383,7 +387,7 @@ private fn spread(points, best, x_tol) {
 private fn fit_settings(opts, what) {
     checked_keys(opts, ["bounds", "particles", "iterations", "seed", "inertia", "cognitive", "social",
                         "max_velocity", "max_evaluations", "x_tol", "f_tol", "target", "restarts",
-                        "checkpoint"], what);
+                        "checkpoint", "failed", "retries", "penalty"], what);
     let bounds = checked_bounds(opts, what);
     let n = bounds.len();
     let o = #{
@@ -433,20 +437,22 @@ private fn swarm_stage(wrapped, o, box, iterations, seed) {
 // cognitive, social, max_velocity (the swarm, as pso::minimize), max_evaluations (75 per
 // dimension: the whole fit never exceeds it), x_tol (1e-4 of each range), f_tol (0), target (0:
 // a refinement ending at or below it ends the fit), restarts (4: refinements and swarms after the
-// first refinement), checkpoint (a JSON file written after every objective call; "" for none).
+// first refinement), checkpoint (a JSON file written after every objective call; "" for none),
+// failed, retries, penalty (what a failed evaluation does: objective::failure_policy).
 // Returns #{ x, f, evaluations, stop ("target", "budget", "stalled": a search around the best point
 // and the refinement after it improved nothing, or "restarts"), history (per objective
 // call: #{ stage, kind, evaluations (so far), f (best so far), seconds }), stages (per stage: #{ kind ("swarm"
 // or "nelder_mead"), evaluations, f_start, f, x, and for a refinement step, stop, iterations) },
-// seconds (wall time of the objective calls) }.
+// seconds (wall time of the objective calls), failures ([#{ x, error }] scored with the penalty) }.
 fn fit(objective, opts) {
+    expect("refine::fit", "objective", objective, "function");
     let what = "refine::fit";
     let o = fit_settings(opts, what);
     let n = o.bounds.len();
     let settings = o;
     settings.remove("iterations");
     settings.remove("max_evaluations");
-    let log = open_log(opts.checkpoint ?? "", settings, what);
+    let log = open_log(opts.checkpoint ?? "", settings, what, objective::failure_policy(what, opts));
     let wrapped = |points| log.evaluate(objective, points);
     let stages = [];
     let whole = [];
@@ -510,12 +516,20 @@ fn fit(objective, opts) {
         stages[k].remove("calls");
     }
     #{ x: to_box(best.u, o.bounds), f: best.f, evaluations: log.evaluations, stop: stop,
-       history: history, stages: stages, seconds: log.seconds }
+       history: history, stages: stages, seconds: log.seconds, failures: failures_of(log) }
 }
 
 // Writes the convergence of a result of fit() as `stem`.csv (call, stage, kind, evaluations,
 // best_f, objective_s) and `stem`.png / .svg (best f against the evaluations so far).
 fn save_history(result, stem, title) {
+    expect("refine::save_history", "result", result, "map with history");
+    expect("refine::save_history", "result.history", result.history,
+           "array of maps with stage, kind, evaluations, f, seconds");
+    expect("refine::save_history", "stem", stem, "string");
+    expect("refine::save_history", "title", title, "string");
+    if result.history.len() == 0 {
+        throw "refine::save_history: `result.history` is empty; it must be a result of refine::fit";
+    }
     let rows = [];
     let evaluations = [];
     let best = [];

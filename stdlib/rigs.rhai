@@ -39,12 +39,14 @@ private fn report(r, label) {
 // Single-particle compression: one agglomerate between a fixed lower plate and an upper plate
 // moving down at `speed`. Returns a map (curve, breakage_force, breakage_displacement, ...).
 fn spt(opts) {
+    expect("rigs::spt", "opts", opts, "map");
     report(run_spt(with_defaults(opts)), "rigs::spt")
 }
 
 // Many single-particle tests as one batch: all CPU cores (or one GPU submission) at once. Returns
 // one map per run, in order; a run that failed has only `error`.
 fn spt_batch(list) {
+    expect("rigs::spt_batch", "list", list, "array of maps");
     let results = run_spt_batch(list.map(with_defaults));
     for k in 0..results.len() {
         report(results[k], `rigs::spt_batch run ${k}`);
@@ -56,6 +58,7 @@ fn spt_batch(list) {
 // gravity, compressed by a punch. Returns a map (curve: stress–strain, punch_force, bottom_force,
 // broken_bonds, bed_height, ...).
 fn mpt(opts) {
+    expect("rigs::mpt", "opts", opts, "map");
     run_mpt(with_defaults(opts))
 }
 
@@ -64,6 +67,11 @@ fn mpt(opts) {
 // (against the measured curve in the file `data`, unless `data` is ""), and the main results into
 // the manifest. Returns the L2 distance to the measured curve at 100 displacements, or ().
 fn save_spt(r, data, title) {
+    expect("rigs::save_spt", "r", r, "map with curve, intact_bonds");
+    expect("rigs::save_spt", "r.curve", r.curve, "curve");
+    expect("rigs::save_spt", "r.intact_bonds", r.intact_bonds, "curve");
+    expect("rigs::save_spt", "data", data, "string");
+    expect("rigs::save_spt", "title", title, "string");
     r.curve.save_csv(out("spt_curve.csv"));
     r.intact_bonds.save_csv(out("spt_bonds.csv"));
     for key in ["breakage_force", "breakage_displacement", "first_break_displacement", "energy",
@@ -90,6 +98,12 @@ fn save_spt(r, data, title) {
 // bottom plate: the difference is wall friction), mpt_bonds.csv (strain, broken_bonds),
 // mpt_curve.png and .svg (stress in MPa), and the main results into the manifest.
 fn save_mpt(r, title) {
+    expect("rigs::save_mpt", "r", r, "map with curve, punch_force, bottom_force, broken_bonds");
+    expect("rigs::save_mpt", "r.curve", r.curve, "curve");
+    expect("rigs::save_mpt", "r.punch_force", r.punch_force, "curve");
+    expect("rigs::save_mpt", "r.bottom_force", r.bottom_force, "curve");
+    expect("rigs::save_mpt", "r.broken_bonds", r.broken_bonds, "curve");
+    expect("rigs::save_mpt", "title", title, "string");
     r.curve.save_csv(out("mpt_curve.csv"));
     r.punch_force.save_csv(out("mpt_forces.csv"));
     r.bottom_force.save_csv(out("mpt_bottom.csv"));

@@ -12,12 +12,20 @@
 
 import "sweep" as sweep;
 
+// `known` maps each option to the kind of value it takes (see expect()).
 private fn check_keys(opts, known, what) {
+    expect(what, "opts", opts, "map");
     for key in opts.keys() {
-        if !known.contains(key) {
-            throw `${what}: unknown key ``${key}`` (known keys: ${known})`;
+        if !(key in known) {
+            throw `${what}: unknown key ``${key}`` (known keys: ${known.keys()})`;
         }
+        if opts[key] != () { expect(what, key, opts[key], known[key]); }
     }
+}
+
+// The options both studies share, with their kinds.
+private fn shared_options() {
+    #{ measures: "array of strings", file: "string", batch: "integer", table: "string", plot: "string" }
 }
 
 private fn measures_of(opts) {
@@ -123,8 +131,12 @@ private fn oat_plot(stem, ranking, measures, factor) {
 // ranking), plot (path stem of a bar plot, .png and .svg). Returns #{ ranking, runs }: ranking
 // holds #{ rank, parameter, score, failed, value_up, value_down, effects: #{ measure: [up, down] } }.
 fn one_at_a_time(base, names, runner, opts) {
-    check_keys(opts, ["factor", "measures", "bounds", "file", "batch", "table", "plot"],
-               "sensitivity::one_at_a_time");
+    expect("sensitivity::one_at_a_time", "base", base, "map");
+    expect("sensitivity::one_at_a_time", "names", names, "array of strings");
+    expect("sensitivity::one_at_a_time", "runner", runner, "function");
+    let known = shared_options();
+    known.mixin(#{ factor: "number", bounds: "map" });
+    check_keys(opts, known, "sensitivity::one_at_a_time");
     let factor = (opts.factor ?? 10.0).to_float();
     let measures = measures_of(opts);
     let sets = oat_sets(base, names, factor, opts.bounds ?? #{});
@@ -245,8 +257,10 @@ private fn effects(rows, steps, k, measure) {
 }
 
 private fn morris_settings(opts) {
-    check_keys(opts, ["trajectories", "levels", "seed", "log", "base", "measures", "file", "batch",
-                      "table", "plot"], "sensitivity::morris");
+    let known = shared_options();
+    known.mixin(#{ trajectories: "integer", levels: "integer", seed: "integer", log: "array of strings",
+                   base: "map" });
+    check_keys(opts, known, "sensitivity::morris");
     let o = #{ trajectories: opts.trajectories ?? 10, levels: opts.levels ?? 4, seed: opts.seed ?? 1,
                log: opts.log ?? [], base: opts.base ?? #{}, measures: measures_of(opts) };
     if type_of(o.levels) != "i64" || o.levels < 2 || o.levels % 2 != 0 {
@@ -286,6 +300,8 @@ private fn morris_plot(stem, ranking, measures) {
 // relative_mu_star } (maps by measure; score = the largest relative μ*, μ* over the mean |measure|
 // of all runs).
 fn morris(bounds, runner, opts) {
+    expect("sensitivity::morris", "bounds", bounds, "map");
+    expect("sensitivity::morris", "runner", runner, "function");
     let o = morris_settings(opts);
     let names = bounds.keys();
     for n in names {

@@ -13,7 +13,7 @@ private fn check_numbers(set, what) {
     for key in set.keys() {
         let t = type_of(set[key]);
         if t != "f64" && t != "i64" {
-            throw `sweep: ${what}: ``${key}`` must be a number, got ${set[key]}`;
+            throw `sweep::${what}: ``${key}`` must be a number, got ${set[key]}`;
         }
     }
 }
@@ -21,6 +21,7 @@ private fn check_numbers(set, what) {
 // Every combination of the values in `axes` (a map of name → array of values): an array of
 // parameter maps. Names vary in the map's order (alphabetical), the last one fastest.
 fn grid(axes) {
+    expect("sweep::grid", "axes", axes, "map");
     let sets = [#{}];
     for name in axes.keys() {
         let values = axes[name];
@@ -43,6 +44,8 @@ fn grid(axes) {
 // `base` with each map of `changes` applied in turn: an array of parameter maps, e.g. one
 // parameter changed at a time.
 fn list(base, changes) {
+    expect("sweep::list", "base", base, "map");
+    expect("sweep::list", "changes", changes, "array of maps");
     changes.map(|c| {
         let s = base;
         s.mixin(c);
@@ -97,18 +100,12 @@ private fn finished(rows, sets, names, file) {
 }
 
 private fn settings(opts) {
-    let known = ["file", "outputs", "batch", "stop_after", "failed"];
-    for key in opts.keys() {
-        if !known.contains(key) {
-            throw `sweep::run: unknown key ``${key}`` (known keys: ${known})`;
-        }
-    }
-    if !("outputs" in opts) || type_of(opts.outputs) != "array" {
+    let o = merge_options("sweep::run", opts,
+                          #{ file: "", outputs: (), batch: 8, stop_after: -1, failed: "retry" });
+    if type_of(o.outputs) != "array" || !o.outputs.all(|k| type_of(k) == "string") {
         throw "sweep::run: ``outputs`` must name the result keys to record, e.g. [\"breakage_force\"]";
     }
-    let o = #{ file: opts.file ?? "", outputs: opts.outputs, batch: opts.batch ?? 8,
-               stop_after: opts.stop_after ?? -1, failed: opts.failed ?? "retry" };
-    if type_of(o.batch) != "i64" || o.batch < 1 {
+    if o.batch < 1 {
         throw `sweep::run: ``batch`` must be a whole number >= 1, got ${o.batch}`;
     }
     if o.failed != "retry" && o.failed != "skip" {
@@ -179,6 +176,9 @@ private fn run_batch(runner, sets, indices) {
 // A failed run is never written to `file`: it is recorded with its error in the file's
 // `_failed.json` (sweep.csv → sweep_failed.json), which is removed once no failure is left.
 fn run(sets, runner, opts) {
+    expect("sweep::run", "sets", sets, "array of maps");
+    expect("sweep::run", "runner", runner, "function");
+    expect("sweep::run", "opts", opts, "map");
     let o = settings(opts);
     if sets.len() == 0 { return []; }
     let names = sets[0].keys();

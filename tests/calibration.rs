@@ -639,3 +639,137 @@ fn the_sensitivity_script_writes_its_ranking() {
     let manifest = cli::manifest(&out);
     assert_eq!(manifest["extra"]["ranking"][0]["parameter"], "youngs");
 }
+
+/// A fit whose objective fails after its first 20 evaluations while `broken` is set (a machine
+/// lost in the middle of a run), or at a point's first evaluation while `transient` is: `failed`
+/// chooses what a failure does. Prints what the fit ended with and how many points this run evaluated.
+const FAILING_FIT: &str = r#"
+    import "refine" as refine;
+    let broken = arg("broken", true);
+    let transient = arg("transient", false);
+    let evaluated = 0;
+    let seen = [];
+    let objective = |points| points.map(|p| {
+        evaluated += 1;
+        let first = !seen.contains(p);
+        seen.push(p);
+        if (broken && evaluated > 20) || (transient && first) { #{ error: `blown up at ${p[0]}` } }
+        else { (p[0] - 0.3) ** 2 + (p[1] - 0.6) ** 2 }
+    });
+    let opts = #{ bounds: [[0.0, 1.0], [0.0, 1.0]], max_evaluations: 60, checkpoint: out("fit.json"),
+                  failed: arg("failed", "stop"), penalty: 10.0 };
+    let fit = refine::fit(objective, opts);
+    print(`result ${fit.x} ${fit.f} ${fit.evaluations}`);
+    print(`evaluated ${evaluated}; failures ${fit.failures.len()}: ${fit.failures.map(|f| f.error)}`);
+"#;
+
+fn line_with<'a>(stdout: &'a str, start: &str) -> &'a str {
+    stdout
+        .lines()
+        .find(|l| l.starts_with(start))
+        .unwrap_or_else(|| panic!("no `{start}` line in:\n{stdout}"))
+}
+
+/// A failed evaluation of a fit is never counted as done. `failed: "stop"` (the default) ends the
+/// fit with the point and its error, and the checkpoint keeps only the calls before it: fixed,
+/// the rerun takes those from the log and ends where a run that never failed ends. `"retry"`
+/// evaluates a failed point again (a transient failure then leaves no trace); `"penalty"` scores
+/// it, records it with its error in the checkpoint and the result, and a rerun evaluates nothing.
+#[test]
+fn failed_fit_evaluations_stop_retry_or_score_a_penalty_and_never_count_as_done() {
+    let clean = scratch("calibration-failing-clean");
+    let run = script(&clean, "fit.rhai", FAILING_FIT, &["--set", "broken=false"]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let expected = line_with(&run.stdout, "result").to_string();
+
+    let dir = scratch("calibration-failing-stop");
+    let stopped = script(&dir, "fit.rhai", FAILING_FIT, &[]);
+    assert_eq!(stopped.code, 1, "{}", stopped.all());
+    assert!(
+        stopped.stderr.contains("refine::fit: the objective failed at [")
+            && stopped.stderr.contains(": blown up at "),
+        "{}",
+        stopped.stderr
+    );
+    let log = json(&dir.join("out/fit.json"));
+    let calls = log["calls"].as_array().unwrap();
+    assert!(
+        !calls.is_empty(),
+        "the calls before the failure are in the checkpoint"
+    );
+    assert!(calls.iter().all(|c| c.get("failures").is_none()), "{log}");
+    let logged: usize = calls.iter().map(|c| c["f"].as_array().unwrap().len()).sum();
+    let fixed = script(&dir, "fit.rhai", FAILING_FIT, &["--set", "broken=false"]);
+    assert_eq!(fixed.code, 0, "{}", fixed.all());
+    assert_eq!(line_with(&fixed.stdout, "result"), expected);
+    let total: usize = expected.rsplit(' ').next().unwrap().parse().unwrap();
+    assert!(
+        fixed
+            .stdout
+            .contains(&format!("evaluated {}; failures 0", total - logged)),
+        "the rerun evaluates exactly the calls the log lacks ({total} - {logged}):\n{}",
+        fixed.stdout
+    );
+
+    let retried = scratch("calibration-failing-retry");
+    let run = script(
+        &retried,
+        "fit.rhai",
+        FAILING_FIT,
+        &[
+            "--set",
+            "broken=false",
+            "--set",
+            "transient=true",
+            "--set",
+            "failed=retry",
+        ],
+    );
+    assert_eq!(run.code, 0, "{}", run.all());
+    assert_eq!(line_with(&run.stdout, "result"), expected);
+    assert!(
+        line_with(&run.stdout, "evaluated").ends_with("failures 0: []"),
+        "{}",
+        run.stdout
+    );
+
+    let scored = scratch("calibration-failing-penalty");
+    let run = script(&scored, "fit.rhai", FAILING_FIT, &["--set", "failed=penalty"]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let summary = line_with(&run.stdout, "evaluated").to_string();
+    let failures: usize = summary
+        .split("failures ")
+        .nth(1)
+        .unwrap()
+        .split(':')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(failures > 0 && summary.contains("blown up at "), "{summary}");
+    let log = json(&scored.join("out/fit.json"));
+    let recorded: usize = log["calls"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|c| c.get("failures"))
+        .map(|f| f.as_array().unwrap().len())
+        .sum();
+    assert_eq!(
+        recorded, failures,
+        "every scored failure is in the checkpoint: {log}"
+    );
+    let again = script(&scored, "fit.rhai", FAILING_FIT, &["--set", "failed=penalty"]);
+    assert_eq!(again.code, 0, "{}", again.all());
+    assert_eq!(
+        line_with(&again.stdout, "result"),
+        line_with(&run.stdout, "result")
+    );
+    assert!(
+        again
+            .stdout
+            .contains(&format!("evaluated 0; failures {failures}")),
+        "{}",
+        again.stdout
+    );
+}

@@ -197,6 +197,45 @@ catalogue! {
          let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: glass, bond: bm });\n\
          create_dir(out(\"taken\"));\nagg.save(out(\"taken\"));", []
         => ["save:", "taken"] at 6;
+    // Found by the library and option-key fuzzers: errors that did not name the function's
+    // argument or the option key behind them.
+    fuzz_library_argument_of_the_wrong_kind:
+        "import \"curves\" as curves;\ncurves::x_range(3);", []
+        => ["curves::x_range: `c` must be a curve, got i64 3"] at 4;
+    fuzz_sweep_file_that_is_not_text:
+        "import \"sweep\" as sweep;\nsweep::run([#{ a: 1.0 }], |b| b, #{ outputs: [\"x\"], file: 3 });", []
+        => ["sweep::run: `file` must be a string"] at 4;
+    fuzz_refine_checkpoint_that_is_not_text:
+        "import \"refine\" as refine;\nrefine::fit(|xs| xs.map(|x| 0.0), #{ bounds: [[0.0, 1.0]], checkpoint: #{} });", []
+        => ["refine::fit: `checkpoint` must be a string"] at 4;
+    fuzz_lf_parameter_behind_a_derived_bond_value:
+        "import \"lf\" as lf;\nlf::spt_options(#{ breakage_strain: 0.0 }, lf::rig());", []
+        => ["lf::spt_options", "breakage_strain", "yield_stress"] at 4;
+    fuzz_spt_speed_beyond_any_time_step:
+        "let bm = bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6, shear_strength: 1.0e6 });\n\
+         let agg = agglomerate_lf(#{ diameter: 0.6 * mm, material: glass, bond: bm });\n\
+         run_spt(#{ agglomerate: agg, plate_material: steel, speed: 1.0e308,\n\
+                    contact: #{ restitution: 0.5, sliding_friction: 0.5 } });", []
+        => ["`speed`", "time step"] at 5;
+    fuzz_spt_without_contact_names_the_option:
+        "let bm = bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6, shear_strength: 1.0e6 });\n\
+         let agg = agglomerate_lf(#{ diameter: 0.6 * mm, material: glass, bond: bm });\n\
+         run_spt(#{ agglomerate: agg, plate_material: steel, max_displacement: 1.0e-6 });", []
+        => ["no interaction defined", "`contact`"] at 5;
+    fuzz_hf_coating_thicker_than_the_particle:
+        "let bm = bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6, shear_strength: 1.0e6 });\n\
+         agglomerate_hf(#{ diameter: 0.5 * mm, material: glass, bond: bm, coating_material: steel,\n\
+                          coating_bond: bm, coating_thickness: 3.0 });", []
+        => ["`coating_thickness`", "`diameter`"] at 4;
+    fuzz_spt_sample_spacing_beyond_the_travel:
+        "let bm = bond_model(\"elastic\", #{ youngs: 1.0e9, poisson: 0.3, tensile_strength: 1.0e6, shear_strength: 1.0e6 });\n\
+         let agg = agglomerate_lf(#{ diameter: 0.6 * mm, material: glass, bond: bm });\n\
+         run_spt(#{ agglomerate: agg, plate_material: steel, max_displacement: 0.1 * mm, sample_spacing: 1.0,\n\
+                    contact: #{ restitution: 0.5, sliding_friction: 0.5 } });", []
+        => ["`sample_spacing`", "max_displacement"] at 5;
+    fuzz_plot_file_without_a_plot_extension:
+        "plot(#{ file: out(\"chart\"), curves: [curve([0.0, 1.0], [0.0, 1.0])] });", []
+        => ["`file`", ".png or .svg"] at 3;
 }
 
 /// Command-line mistakes exit with 2 and say what is wrong.

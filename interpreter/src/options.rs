@@ -47,7 +47,15 @@ pub fn shown(engine: &Engine, value: &Dynamic) -> String {
     } else if value.is_int() || value.is_float() || value.is_bool() {
         format!("{kind} {value}")
     } else {
-        format!("a {kind}")
+        with_article(kind)
+    }
+}
+
+/// `a map`, `an array`: a noun as a sentence says it.
+pub fn with_article(noun: &str) -> String {
+    match noun.chars().next() {
+        Some('a' | 'e' | 'i' | 'o' | 'u') => format!("an {noun}"),
+        _ => format!("a {noun}"),
     }
 }
 

@@ -138,7 +138,7 @@ fn format_of(path: &Path) -> Result<Format, String> {
         Some("png") => Ok(Format::Png),
         Some("svg") => Ok(Format::Svg),
         _ => Err(format!(
-            "{}: plots can be written as .png or .svg",
+            "`file` {}: plots can be written as .png or .svg",
             path.display()
         )),
     }

@@ -17,7 +17,7 @@ pub enum SolverError {
     #[error("missing key `{0}`")]
     MissingKey(String),
     /// Two materials meet without an interaction (restitution, friction) defined for the pair.
-    #[error("no interaction defined between materials `{a}` and `{b}`: call interaction(...) for this pair")]
+    #[error("no interaction defined between materials `{a}` and `{b}`: call interaction(...) for this pair (a rig takes `contact` for every pair of its materials)")]
     MissingInteraction { a: String, b: String },
     /// The simulation became unphysical; the message names the likely cause.
     #[error("simulation stopped at step {step} (t = {time:.6e} s): {what}; likely cause: {cause}")]

@@ -18,17 +18,35 @@ pub mod wall;
 
 use rhai::{exported_module, Engine};
 
+/// The value types of the surface, registered with their builders and known by their script
+/// names (`curve`, `scene`, …) to the argument checks of library functions.
+macro_rules! value_types {
+    ($($t:ty),+) => {
+        fn build_types(engine: &mut Engine) {
+            $(engine.build_type::<$t>();)+
+        }
+
+        /// The script names of the value types.
+        pub fn value_type_names(engine: &Engine) -> Vec<&str> {
+            vec![$(engine.map_type_name(std::any::type_name::<$t>())),+]
+        }
+    };
+}
+
+value_types!(
+    vec3::Vec3,
+    material::MaterialValue,
+    scene::SceneRef,
+    particle::ParticleHandle,
+    wall::WallHandle,
+    bond::BondModelValue,
+    bond::BondHandle,
+    agglomerate::AgglomerateValue,
+    crate::curve::Curve
+);
+
 pub fn register(engine: &mut Engine) {
-    engine
-        .build_type::<vec3::Vec3>()
-        .build_type::<material::MaterialValue>()
-        .build_type::<scene::SceneRef>()
-        .build_type::<particle::ParticleHandle>()
-        .build_type::<wall::WallHandle>()
-        .build_type::<bond::BondModelValue>()
-        .build_type::<bond::BondHandle>()
-        .build_type::<agglomerate::AgglomerateValue>()
-        .build_type::<crate::curve::Curve>();
+    build_types(engine);
     for module in [
         exported_module!(vec3::functions),
         exported_module!(material::functions),

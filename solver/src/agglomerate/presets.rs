@@ -309,7 +309,9 @@ impl HfParams {
             return Err(invalid(
                 "primary_diameter",
                 self.primary_diameter,
-                format!("must be smaller than the core diameter D − 2t = {core:e} m"),
+                format!(
+                    "must be smaller than the core diameter `diameter` − 2 `coating_thickness` = {core:e} m"
+                ),
             ));
         }
         if self.coating_primary_diameter >= self.diameter / 2.0 {
@@ -317,7 +319,7 @@ impl HfParams {
                 "coating_primary_diameter",
                 self.coating_primary_diameter,
                 format!(
-                    "must be smaller than half the agglomerate diameter {:e} m",
+                    "must be smaller than half the agglomerate `diameter` {:e} m",
                     self.diameter
                 ),
             ));
@@ -333,7 +335,12 @@ impl HfParams {
             estimated_count(self.diameter, self.coating_primary_diameter)
                 - estimated_count(core, self.coating_primary_diameter),
         )?;
-        size_spread(self.size_cv, self.primary_diameter, core, "core diameter D − 2t")?;
+        size_spread(
+            self.size_cv,
+            self.primary_diameter,
+            core,
+            "core diameter `diameter` − 2 `coating_thickness`",
+        )?;
         tolerance(self.overlap_tolerance)?;
         let (rp, rw) = (self.primary_diameter / 2.0, self.coating_primary_diameter / 2.0);
         let tol = self.overlap_tolerance;

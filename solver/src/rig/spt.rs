@@ -86,6 +86,14 @@ impl SptConfig {
         positive("speed", self.speed)?;
         positive("max_displacement", self.max_displacement)?;
         positive("sample_spacing", self.sample_spacing)?;
+        // The rig stops on a sample: without one before max_displacement it would never stop.
+        if self.sample_spacing > self.max_displacement {
+            return Err(SolverError::invalid(
+                "sample_spacing",
+                self.sample_spacing,
+                &format!("must not exceed max_displacement ({} m)", self.max_displacement),
+            ));
+        }
         positive("dt_safety", self.dt_safety)?;
         if self.dt_safety > 1.0 {
             return Err(SolverError::invalid(
@@ -240,6 +248,15 @@ impl SptRun {
         Effects::apply(&mut base)?;
         let advice = timestep::advise(&base);
         let dt = config.dt_safety * advice.critical;
+        // The impact-speed bound of the advisor shrinks the step towards 0 as the plate speed
+        // grows: at an absurd speed the speed, not the step, is what the user set wrong.
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(SolverError::invalid(
+                "speed",
+                config.speed,
+                &format!("gives no usable time step ({dt} s); compression tests run below a few m/s"),
+            ));
+        }
         base.options.dt = Some(dt);
         let plate_mass = match base.effects.compliance {
             Some(c) => {
