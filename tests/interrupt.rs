@@ -61,7 +61,9 @@ fn wait_for(path: &Path, child: &mut Child) {
     std::thread::sleep(Duration::from_millis(300));
 }
 
-fn stopped_by_ctrl_c(name: &str, source: &str, line: usize) {
+/// Runs `source`, interrupts it once `out/before.csv` exists, checks how it stopped and returns its
+/// folder.
+fn stopped_by_ctrl_c(name: &str, source: &str, line: usize) -> std::path::PathBuf {
     let dir = scratch(&format!("interrupt-{name}"));
     let mut child = start(&dir, &format!("{name}.rhai"), source);
     wait_for(&dir.join("out/before.csv"), &mut child);
@@ -85,11 +87,47 @@ fn stopped_by_ctrl_c(name: &str, source: &str, line: usize) {
         !dir.join("out/after.csv").exists(),
         "nothing ran after the interruption"
     );
+    dir
 }
 
 #[test]
 fn ctrl_c_stops_a_long_simulation_and_writes_the_manifest() {
     stopped_by_ctrl_c("step", LONG_STEP, 6);
+}
+
+/// A single-particle test slow enough to be interrupted in the middle of its curve.
+const LONG_SPT: &str = r#"let m = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
+let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
+let bm = bond_model("elastic", #{ youngs: 502.0 * MPa, poisson: 0.2, tensile_strength: 2.0 * MPa, shear_strength: 2.0 * MPa });
+let agg = agglomerate_lf(#{ diameter: 0.8 * mm, material: m, bond: bm });
+write_csv(out("before.csv"), ["a"], [[1.0]]);
+let r = run_spt(#{ agglomerate: agg, plate_material: steel, speed: 0.002, initial_gap: 0.0,
+                   max_displacement: 0.3 * mm, sample_spacing: 0.1 * um,
+                   contact: #{ restitution: 0.5, sliding_friction: 0.5 } });
+write_csv(out("after.csv"), ["a"], [[2.0]]);
+"#;
+
+/// The curve so far of a single test stopped by Ctrl-C is written, and listed in the manifest.
+#[test]
+fn ctrl_c_in_a_single_particle_test_keeps_the_curve_so_far() {
+    let dir = stopped_by_ctrl_c("spt", LONG_SPT, 6);
+    let text = std::fs::read_to_string(dir.join("out/spt_interrupted.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("displacement_m,force_N,bottom_force_N,intact_bonds")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() >= 2, "samples before the interruption: {text}");
+    assert!(
+        rows.windows(2).all(|w| w[1][0] > w[0][0]),
+        "the displacement grows: {text}"
+    );
+    assert!(rows.last().unwrap()[0] < 0.3e-3, "stopped before its end: {text}");
+    let m = manifest(&dir.join("out"));
+    assert!(m.to_string().contains("spt_interrupted.csv"), "{m}");
 }
 
 #[test]

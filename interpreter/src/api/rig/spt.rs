@@ -11,6 +11,7 @@ use crate::errors::{bare_message, guarded, script_error, OrScript, ScriptResult}
 use crate::interrupt;
 use crate::options::{shown, OptionMap};
 use crate::progress::Progress;
+use dembpm_solver::output::csv::Table;
 use dembpm_solver::rig::spt::{run_batch, SptConfig, SptResult, SptRun, SptSample, StopReason};
 use dembpm_solver::scene::Scene;
 use dembpm_solver::SolverError;
@@ -100,15 +101,43 @@ fn run_all(
                 // The upper plate moves along −z: its travel is the progress.
                 move |scene: &Scene| f.write_if_due(run, scene, -scene.walls[*top].displacement.z)
             });
-            solve(
+            let outcome = solve(
                 kind,
                 &mut share,
                 hook.as_mut().map(|h| h as &mut FrameHook),
                 &mut report,
-            )
+            );
+            if let ([one], true) = (share.as_slice(), interrupt::requested()) {
+                save_interrupted(run, one)?;
+            }
+            outcome
         };
         cluster::spread(kind, runs, &mut here).or_script()
     })
+}
+
+/// The file a single test stopped by Ctrl-C leaves its samples in.
+pub const INTERRUPTED_CURVE: &str = "spt_interrupted.csv";
+
+/// Writes the samples of a single test stopped by Ctrl-C under the output folder, so that the
+/// curve so far survives the interruption (a batch is part of a study that resumes instead).
+fn save_interrupted(run: &RunContext, spt: &SptRun) -> Result<(), SolverError> {
+    let failed = |e: dembpm_solver::output::OutputError| SolverError::Io(e.to_string());
+    let mut table = Table::new(&["displacement_m", "force_N", "bottom_force_N", "intact_bonds"]);
+    for s in &spt.samples {
+        table
+            .push(&[s.displacement, s.force, s.bottom_force, s.intact_bonds as f64])
+            .map_err(failed)?;
+    }
+    let file = run.out_dir.join(INTERRUPTED_CURVE);
+    table.write(&file).map_err(failed)?;
+    run.wrote(&file);
+    eprintln!(
+        "spt: interrupted after {} samples; the curve so far is in {}",
+        spt.samples.len(),
+        file.display()
+    );
+    Ok(())
 }
 
 /// Called after every advance of a batch of one, with its scene.
