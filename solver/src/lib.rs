@@ -7,6 +7,7 @@
 
 pub mod agglomerate;
 pub mod backend;
+pub mod checkpoint;
 pub mod cpu;
 pub mod effects;
 pub mod error;

@@ -11,6 +11,7 @@ use crate::errors::{guarded, script_error, OrScript, ScriptResult};
 use crate::frames;
 use crate::options::OptionMap;
 use crate::progress::Progress;
+use dembpm_solver::checkpoint;
 use dembpm_solver::effects::Effects;
 use dembpm_solver::error::{in_range, positive};
 use dembpm_solver::model::timestep;
@@ -157,6 +158,28 @@ fn save_vtk(ctx: NativeCallContext, s: &mut SceneRef, path: &str) -> ScriptResul
         .map_err(script_error)
 }
 
+/// What a scene checkpoint holds: the scene and the backend it runs on, so that the continuation
+/// runs where the original did.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SceneCheckpoint {
+    scene: Scene,
+    backend: BackendKind,
+}
+
+fn save_checkpoint(ctx: NativeCallContext, s: &mut SceneRef, path: &str) -> ScriptResult<()> {
+    let run = RunContext::of(&ctx);
+    let file = run.write_path("save_checkpoint", path)?;
+    let st = s.read();
+    let saved = SceneCheckpoint {
+        scene: st.scene.clone(),
+        backend: st.backend,
+    };
+    checkpoint::write(&file, "scene", "", &saved)
+        .map_err(|e| script_error(format!("save_checkpoint: {e}")))?;
+    run.wrote(&file);
+    Ok(())
+}
+
 fn set_dt(s: &mut SceneRef, dt: f64) -> ScriptResult<()> {
     s.write().scene.options.dt = Some(positive("dt", dt).or_script()?);
     Ok(())
@@ -188,6 +211,7 @@ impl CustomType for SceneRef {
             .with_fn("dt_report", dt_report)
             .with_fn("step", step)
             .with_fn("save_vtk", save_vtk)
+            .with_fn("save_checkpoint", save_checkpoint)
             .with_get_set("dt", |s: &mut SceneRef| s.read().scene.dt().or_script(), set_dt)
             .with_get_set(
                 "gravity",
@@ -260,5 +284,19 @@ pub mod functions {
     #[rhai_fn(return_raw)]
     pub fn scene(ctx: NativeCallContext) -> ScriptResult<SceneRef> {
         new_scene(&ctx, &Map::new()).map(SceneRef::new)
+    }
+
+    /// The scene a `save_checkpoint` wrote, on the backend it ran on: stepping it goes on exactly
+    /// as the saved scene would have.
+    #[rhai_fn(return_raw)]
+    pub fn load_checkpoint(ctx: NativeCallContext, path: &str) -> ScriptResult<SceneRef> {
+        let (_, saved): (_, SceneCheckpoint) = checkpoint::read(Path::new(path), "scene")
+            .map_err(|e| script_error(format!("load_checkpoint: {e}")))?;
+        RunContext::of(&ctx).read(Path::new(path));
+        backend::with(saved.backend, |_| Ok(())).or_script()?;
+        Ok(SceneRef::new(SceneState {
+            scene: saved.scene,
+            backend: saved.backend,
+        }))
     }
 }
