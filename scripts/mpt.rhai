@@ -9,10 +9,13 @@
 // Writes into the output folder (rigs::save_mpt): mpt_curve.csv (strain, stress_Pa),
 // mpt_forces.csv and mpt_bottom.csv (punch and bottom-plate force), mpt_bonds.csv (broken bonds),
 // mpt_curve.png and .svg, VTK frames frame_*.vtu with the series frame.pvd, and manifest.json.
+// The compression is checkpointed in mpt.ckpt (every 600 s of wall time, or as
+// `--checkpoint-every SECONDS` says): run again with the same settings and output folder, a
+// killed run goes on where its last checkpoint stood; `--set fresh=true` starts over.
 //
 // Knobs (--set key=value; lengths in mm): count, diameter, primary_diameter, cylinder_diameter,
-// speed [m/s], max_strain, settle_time [s], frame_every (strain), dt_safety, seed. A test-sized
-// run:
+// speed [m/s], max_strain, settle_time [s], frame_every (strain), dt_safety, seed, fresh. A
+// test-sized run:
 //   --set count=3 --set diameter=0.8 --set cylinder_diameter=3.0 --set max_strain=0.02
 //   --set settle_time=0.001
 
@@ -33,6 +36,8 @@ let settle_time = arg("settle_time", 0.01);
 let frame_every = arg("frame_every", 0.02);
 let dt_safety = arg("dt_safety", 0.1);
 let seed = arg("seed", 1);
+let checkpoint = out("mpt.ckpt");
+if arg("fresh", false) && file_exists(checkpoint) { remove_file(checkpoint); }
 
 // As in spt.rhai: paper 001, Table 2 (E = 502 MPa, breakage strain 0.0033) and the assumptions
 // explained there (density 400 kg/m³, ν = 0.2, yield stress 0.95·E·ε_break in tension, ten times
@@ -55,7 +60,7 @@ print(`${count} LF agglomerates of ${agg.particle_count} primaries and ${agg.bon
 let r = rigs::mpt(#{ agglomerate: agg, wall_material: steel, scene: s, count: count,
                      cylinder_diameter: cylinder_diameter, speed: speed, max_strain: max_strain,
                      settle_time: settle_time, settle_energy: 0.0, dt_safety: dt_safety, seed: seed,
-                     vtk: out("frame"), vtk_every: frame_every });
+                     vtk: out("frame"), vtk_every: frame_every, checkpoint: checkpoint });
 print(`bed height ${r.bed_height / mm} mm; final stress ${r.curve.y[r.curve.len - 1] / kPa} kPa; ` +
       `${r.steps} steps of ${r.dt} s`);
 rigs::save_mpt(r, `Multi-particle compression, ${count} LF agglomerates`);

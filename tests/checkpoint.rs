@@ -115,11 +115,7 @@ fn a_scene_restarted_from_its_checkpoint_goes_on_bit_for_bit_on_the_cpu() {
         .parse()
         .unwrap();
     assert!(cracks > 0, "{}", stdout);
-    assert!(
-        !stdout.contains(", 53 intact bonds"),
-        "bonds broke: {}",
-        stdout
-    );
+    assert!(!stdout.contains(", 53 intact bonds"), "bonds broke: {}", stdout);
 }
 
 #[test]
@@ -234,4 +230,99 @@ fn bad_checkpoint_files_are_refused_with_their_cause() {
             r.stderr
         );
     }
+}
+
+/// scripts/mpt.rhai at test size (checkpointed after every sample: `--checkpoint-every 0`).
+const MPT_SETTINGS: [&str; 7] = [
+    "count=3",
+    "diameter=0.8",
+    "cylinder_diameter=2.0",
+    "max_strain=0.3",
+    "settle_time=0.003",
+    "speed=0.5",
+    "frame_every=1.0",
+];
+
+fn mpt_args(extra: &[&'static str]) -> Vec<String> {
+    let script = cli::repo().join("scripts/mpt.rhai");
+    let mut args: Vec<String> = [
+        "script",
+        &script.to_string_lossy(),
+        "--out",
+        "out",
+        "--backend",
+        "cpu",
+        "--checkpoint-every",
+        "0",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for s in MPT_SETTINGS.iter().chain(extra) {
+        args.extend(["--set".to_string(), s.to_string()]);
+    }
+    args
+}
+
+fn run_mpt(dir: &Path, extra: &[&'static str]) -> cli::Output {
+    let args = mpt_args(extra);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    dembpm(&args, dir, "")
+}
+
+/// The multi-particle test killed with SIGKILL in the middle of its compression goes on from its
+/// checkpoint without settling again, and ends with the stress–strain curve of a test that was
+/// never interrupted, bit for bit. A checkpoint of other settings is refused.
+#[test]
+fn a_killed_multi_particle_test_goes_on_from_its_checkpoint() {
+    let whole = scratch("checkpoint-mpt-whole");
+    let done = run_mpt(&whole, &[]);
+    assert_eq!(done.code, 0, "{}", done.all());
+    let expected = std::fs::read_to_string(whole.join("out/mpt_curve.csv")).unwrap();
+    assert!(
+        expected.lines().skip(1).any(|l| !l.ends_with(",0")),
+        "the punch carries load: {expected}"
+    );
+
+    let cut = scratch("checkpoint-mpt-cut");
+    let mut child = Command::new(binary())
+        .args(mpt_args(&[]))
+        .current_dir(&cut)
+        .env_remove("DEMBPM_STDLIB")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("the binary starts");
+    let start = Instant::now();
+    while !cut.join("out/mpt.ckpt").exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the test ended before it could be killed"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "no checkpoint appeared"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().expect("the test is killed");
+    child.wait().unwrap();
+    assert!(!cut.join("out/mpt_curve.csv").exists(), "killed in the middle");
+    let resumed = run_mpt(&cut, &[]);
+    assert_eq!(resumed.code, 0, "{}", resumed.all());
+    assert!(
+        resumed.stderr.contains("mpt: going on from"),
+        "{}",
+        resumed.stderr
+    );
+    assert_eq!(
+        std::fs::read_to_string(cut.join("out/mpt_curve.csv")).unwrap(),
+        expected
+    );
+
+    let other = run_mpt(&cut, &["seed=2"]);
+    assert_eq!(other.code, 1, "{}", other.all());
+    assert!(other.stderr.contains("other settings"), "{}", other.stderr);
+    let fresh = run_mpt(&cut, &["max_strain=0.01", "fresh=true"]);
+    assert_eq!(fresh.code, 0, "{}", fresh.all());
 }

@@ -9,7 +9,8 @@ use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 
 /// A 0.8 mm LF agglomerate (20 primaries, micro-cracking bonds) between two plates under gravity,
-/// the upper one closing at 2 mm/s: 10⁶ steps in ten calls of 10⁵, a line after each.
+/// the upper one closing at 2 mm/s: 10⁶ steps in ten calls of 10⁵, a line after each (and one
+/// call more, during which the last line is sampled).
 const SOAK: &str = r#"let m = material("poraver", #{ density: 625.0, youngs: 502.0 * MPa, poisson: 0.2 });
 let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 0.3 });
 let bm = bond_model("microcracking", #{ youngs: 502.0 * MPa, poisson: 0.2, yield_stress: 1.0 * MPa,
@@ -26,6 +27,8 @@ s.interaction(m, steel, c);
 s.gravity = vec3(0, 0, -9.81);
 s.dt = 0.1 * s.critical_dt();
 for k in 0..10 { s.step(100000); print(`done ${k + 1} ${s.steps}`); }
+// More steps after the last line, so that the process still runs when its memory is read.
+s.step(100000);
 "#;
 
 /// The resident memory of process `pid` [kB].

@@ -13,7 +13,7 @@ use rhai::{Map, NativeCallContext};
 use sha2::{Digest, Sha256};
 use std::collections::HashMap;
 use std::path::{Component, Path, PathBuf};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 pub struct RunContext {
     pub script: Option<PathBuf>,
@@ -22,6 +22,8 @@ pub struct RunContext {
     pub backend: BackendKind,
     /// Folders outside `out_dir` that scripts may write into (`--allow-write`), absolute.
     allowed: Vec<PathBuf>,
+    /// `--checkpoint-every`: wall time [s] between the checkpoints of long rigs that keep one.
+    pub checkpoint_every: OnceLock<f64>,
     record: Mutex<Record>,
 }
 
@@ -56,6 +58,7 @@ impl RunContext {
             args,
             backend,
             allowed: allow_write.iter().map(|p| absolute(p)).collect(),
+            checkpoint_every: OnceLock::new(),
             record: Mutex::new(record),
         })
     }

@@ -27,9 +27,21 @@ pub struct ScriptArgs {
     /// --out otherwise; relative paths are taken there). Repeatable.
     #[arg(long = "allow-write", value_name = "DIR")]
     pub allow_write: Vec<PathBuf>,
+    /// Wall time between the checkpoints of long rigs given a `checkpoint` file (run_mpt);
+    /// 0: after every sample [default: 600].
+    #[arg(long = "checkpoint-every", value_name = "SECONDS", value_parser = parse_seconds)]
+    pub checkpoint_every: Option<f64>,
     /// Print every name scripts can use, one per line, and exit.
     #[arg(long, hide = true)]
     pub list_names: bool,
+}
+
+/// A finite number of seconds >= 0.
+fn parse_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(s) if s.is_finite() && s >= 0.0 => Ok(s),
+        _ => Err(format!("expected a number of seconds >= 0, got {text:?}")),
+    }
 }
 
 /// `key=value` with a script-identifier key; the value becomes an integer, a float, a bool or text.
@@ -178,6 +190,9 @@ pub fn run(args: &ScriptArgs) -> Result<(), Failure> {
         args.backend,
         &args.allow_write,
     );
+    if let Some(s) = args.checkpoint_every {
+        let _ = run.checkpoint_every.set(s);
+    }
     let engine = engine::build(run.clone(), library.as_deref().ok());
     let mut scope = Scope::new();
     scope.push_constant("args", run.args.clone());

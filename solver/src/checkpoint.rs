@@ -35,6 +35,13 @@ fn checksum(bytes: &[u8]) -> u64 {
     })
 }
 
+/// A fingerprint of `value` (the settings a checkpointed run was made with), to tell whether a
+/// checkpoint belongs to the run that finds it.
+pub fn fingerprint<T: Serialize>(value: &T) -> String {
+    let bytes = bincode::serialize(value).unwrap_or_default();
+    format!("{:016x}", checksum(&bytes))
+}
+
 fn put_text(out: &mut Vec<u8>, text: &str) {
     out.extend_from_slice(&(text.len() as u32).to_le_bytes());
     out.extend_from_slice(text.as_bytes());

@@ -9,9 +9,9 @@ use crate::error::{positive, SolverError};
 use crate::model::timestep;
 use crate::scene::{MaterialId, Scene, WallId, WallShape};
 use glam::{DQuat, DVec3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MptConfig {
     pub count: usize,
     /// Inner cylinder diameter [m] (not given in the papers: 30 mm by default).
@@ -68,7 +68,7 @@ impl MptConfig {
     }
 }
 
-#[derive(Copy, Clone, Debug, PartialEq, Serialize)]
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MptSample {
     pub time: f64,
     pub strain: f64,
@@ -132,6 +132,8 @@ fn uniform_rotation(u: [f64; 3]) -> DQuat {
     )
 }
 
+/// A compression under way: everything a checkpoint must hold to go on where it stopped.
+#[derive(Serialize, Deserialize)]
 pub struct MptRun {
     pub scene: Scene,
     pub config: MptConfig,
@@ -230,12 +232,22 @@ impl MptRun {
         config: MptConfig,
         advance: &mut dyn FnMut(&mut Scene, u64) -> Result<(), SolverError>,
     ) -> Result<Self, SolverError> {
+        let bed = Self::place(base, agg, materials, wall_material, &config)?;
+        Self::settled(bed, config, advance)
+    }
+
+    /// Settles a placed bed and prepares it for compression.
+    pub fn settled(
+        bed: MptBed,
+        config: MptConfig,
+        advance: &mut dyn FnMut(&mut Scene, u64) -> Result<(), SolverError>,
+    ) -> Result<Self, SolverError> {
         let MptBed {
             scene: mut base,
             bottom,
             punch,
             punch_height,
-        } = Self::place(base, agg, materials, wall_material, &config)?;
+        } = bed;
         let rc = 0.5 * config.cylinder_diameter;
         settle(&mut base, &config, advance)?;
         let bed_height = (0..base.particles.len())
@@ -284,18 +296,24 @@ impl MptRun {
         });
     }
 
-    /// Compresses to the configured strain, sampling as it goes.
+    /// Compresses to the configured strain, sampling as it goes; `after_sample` sees the run after
+    /// each sample (where a checkpoint is taken). A run restored from a checkpoint goes on from
+    /// its last sample.
     pub fn run(
         &mut self,
         advance: &mut dyn FnMut(&mut Scene, u64) -> Result<(), SolverError>,
         progress: &mut dyn FnMut(f64),
+        after_sample: &mut dyn FnMut(&Self) -> Result<(), SolverError>,
     ) -> Result<(), SolverError> {
-        self.sample();
+        if self.samples.is_empty() {
+            self.sample();
+        }
         while !self.finished() {
             let steps = self.sample_steps();
             advance(&mut self.scene, steps)?;
             self.sample();
             progress(self.strain() / self.config.max_strain);
+            after_sample(self)?;
         }
         Ok(())
     }

@@ -7,13 +7,16 @@ use crate::context::RunContext;
 use crate::errors::{guarded, OrScript, ScriptResult};
 use crate::options::OptionMap;
 use crate::progress::Progress;
+use dembpm_solver::checkpoint;
 use dembpm_solver::rig::mpt::{MptConfig, MptRun, MptSample};
 use dembpm_solver::scene::Scene;
 use dembpm_solver::SolverError;
 use rhai::plugin::*;
 use rhai::{Map, INT};
+use std::path::Path;
+use std::time::{Duration, Instant};
 
-const OWN_KEYS: [&str; 11] = [
+const OWN_KEYS: [&str; 13] = [
     "wall_material",
     "count",
     "cylinder_diameter",
@@ -25,7 +28,13 @@ const OWN_KEYS: [&str; 11] = [
     "settle_damping",
     "settle_energy",
     "settle_time",
+    "checkpoint",
+    "checkpoint_every",
 ];
+
+/// Wall time between two checkpoints of a compression unless `checkpoint_every` or
+/// `--checkpoint-every` say otherwise.
+const CHECKPOINT_EVERY_S: f64 = 600.0;
 
 fn config(o: &OptionMap, seed: u64) -> ScriptResult<MptConfig> {
     let d = MptConfig::default();
@@ -71,6 +80,25 @@ fn result_map(run: &MptRun) -> Map {
     m
 }
 
+/// The compression a checkpoint holds, if it was made by a test of the same settings.
+fn resumed(path: &Path, fingerprint: &str) -> Result<MptRun, SolverError> {
+    let (header, run): (_, MptRun) = checkpoint::read(path, "mpt")?;
+    if header.fingerprint != fingerprint {
+        return Err(SolverError::invalid(
+            "checkpoint",
+            path.display(),
+            "was written by a test with other settings or another bed; remove it or choose another file",
+        ));
+    }
+    eprintln!(
+        "mpt: going on from {} at strain {:.4} ({} samples)",
+        path.display(),
+        run.strain(),
+        run.samples.len()
+    );
+    Ok(run)
+}
+
 #[export_module]
 pub mod functions {
     use super::*;
@@ -83,6 +111,17 @@ pub mod functions {
         let config = config(&o, p.state.scene.options.seed)?;
         let mut frames = Frames::read(&o, config.max_strain / 8.0)?;
         let run_ctx = RunContext::of(&ctx);
+        let saved = match o.text_opt("checkpoint")? {
+            Some(path) => Some(run_ctx.write_path("mpt", &path)?),
+            None => None,
+        };
+        let default_every = run_ctx
+            .checkpoint_every
+            .get()
+            .copied()
+            .unwrap_or(CHECKPOINT_EVERY_S);
+        let every = o.non_negative_or("checkpoint_every", default_every)?;
+        let every = Duration::try_from_secs_f64(every).unwrap_or(Duration::MAX);
         let mut progress = Progress::new("mpt", 1000);
         let kind = p.state.backend;
         let work = |b: &mut dyn dembpm_solver::backend::Backend| -> Result<MptRun, SolverError> {
@@ -92,7 +131,13 @@ pub mod functions {
                 done
             };
             let (geometry, materials) = (&p.agglomerate.geometry, &p.materials);
-            let mut run = MptRun::new(p.state.scene, geometry, materials, p.wall, config, &mut settle)?;
+            let bed = MptRun::place(p.state.scene, geometry, materials, p.wall, &config)?;
+            // The placed bed and the settings decide the whole run: a checkpoint of another is refused.
+            let fingerprint = checkpoint::fingerprint(&(&bed.scene, &config));
+            let mut run = match &saved {
+                Some(path) if path.exists() => resumed(path, &fingerprint)?,
+                _ => MptRun::settled(bed, config, &mut settle)?,
+            };
             let (punch, bed) = (run.punch.index(), run.bed_height);
             let mut compress = |scene: &mut Scene, steps: u64| {
                 backend::advance(b, scene, steps)?;
@@ -104,7 +149,17 @@ pub mod functions {
             };
             let mut report =
                 |fraction: f64| progress.set((fraction * 1000.0) as u64, || "compressing".into());
-            run.run(&mut compress, &mut report)?;
+            let mut last = Instant::now();
+            let mut after_sample = |run: &MptRun| match &saved {
+                Some(path) if last.elapsed() >= every || run.finished() => {
+                    checkpoint::write(path, "mpt", &fingerprint, run)?;
+                    run_ctx.wrote(path);
+                    last = Instant::now();
+                    Ok(())
+                }
+                _ => Ok(()),
+            };
+            run.run(&mut compress, &mut report, &mut after_sample)?;
             Ok(run)
         };
         let run = guarded(|| backend::with(kind, work).or_script())?;
