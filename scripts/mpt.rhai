@@ -14,7 +14,8 @@
 // killed run goes on where its last checkpoint stood; `--set fresh=true` starts over.
 //
 // Knobs (--set key=value; lengths in mm): count, diameter, primary_diameter, cylinder_diameter,
-// speed [m/s], max_strain, settle_time [s], frame_every (strain), dt_safety, seed, fresh. A
+// speed [m/s], max_strain, settle_time [s], frame_every (strain), dt_safety, density_scale,
+// seed, fresh. A
 // test-sized run:
 //   --set count=3 --set diameter=0.8 --set cylinder_diameter=3.0 --set max_strain=0.02
 //   --set settle_time=0.001
@@ -36,6 +37,9 @@ let settle_time = arg("settle_time", 0.01);
 let frame_every = arg("frame_every", 0.02);
 let dt_safety = arg("dt_safety", 0.1);
 let seed = arg("seed", 1);
+// 1: none. Above 1 the masses of the settled bed are scaled (docs/scripting.md, run_mpt): fewer,
+// longer steps, quasi-static while the inertia number stays below 1e-3.
+let density_scale = arg("density_scale", 1.0);
 let checkpoint = out("mpt.ckpt");
 if arg("fresh", false) && file_exists(checkpoint) { remove_file(checkpoint); }
 
@@ -60,6 +64,7 @@ print(`${count} LF agglomerates of ${agg.particle_count} primaries and ${agg.bon
 let r = rigs::mpt(#{ agglomerate: agg, wall_material: steel, scene: s, count: count,
                      cylinder_diameter: cylinder_diameter, speed: speed, max_strain: max_strain,
                      settle_time: settle_time, settle_energy: 0.0, dt_safety: dt_safety, seed: seed,
+                     density_scale: density_scale,
                      vtk: out("frame"), vtk_every: frame_every, checkpoint: checkpoint });
 print(`bed height ${r.bed_height / mm} mm; final stress ${r.curve.y[r.curve.len - 1] / kPa} kPa; ` +
       `${r.steps} steps of ${r.dt} s`);

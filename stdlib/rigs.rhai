@@ -56,10 +56,10 @@ fn spt_batch(list) {
 
 // Multi-particle compression: `count` agglomerates placed at random in a cylinder, settled under
 // gravity, compressed by a punch. Returns a map (curve: stress–strain, punch_force, bottom_force,
-// broken_bonds, bed_height, ...).
+// broken_bonds, inertia_number, bed_height, ...); warnings (inertia number too high) are printed.
 fn mpt(opts) {
     expect("rigs::mpt", "opts", opts, "map");
-    run_mpt(with_defaults(opts))
+    report(run_mpt(with_defaults(opts)), "rigs::mpt")
 }
 
 // Writes what a single-particle test `r` produced into the output folder: spt_curve.csv
@@ -96,7 +96,8 @@ fn save_spt(r, data, title) {
 // Writes what a multi-particle test `r` produced into the output folder: mpt_curve.csv
 // (strain, stress_Pa), mpt_forces.csv (strain, force_N of the punch) and mpt_bottom.csv (of the
 // bottom plate: the difference is wall friction), mpt_bonds.csv (strain, broken_bonds),
-// mpt_curve.png and .svg (stress in MPa), and the main results into the manifest.
+// mpt_inertia.csv (strain, inertia_number, where the punch carries load), mpt_curve.png and .svg
+// (stress in MPa), and the main results into the manifest.
 fn save_mpt(r, title) {
     expect("rigs::save_mpt", "r", r, "map with curve, punch_force, bottom_force, broken_bonds");
     expect("rigs::save_mpt", "r.curve", r.curve, "curve");
@@ -108,6 +109,11 @@ fn save_mpt(r, title) {
     r.punch_force.save_csv(out("mpt_forces.csv"));
     r.bottom_force.save_csv(out("mpt_bottom.csv"));
     r.broken_bonds.save_csv(out("mpt_bonds.csv"));
+    // The inertia number exists where the punch carries load: none at all before first contact.
+    if type_of(r.inertia_number) == "curve" { r.inertia_number.save_csv(out("mpt_inertia.csv")); }
+    if type_of(r.max_inertia_number) == "f64" && !r.max_inertia_number.is_nan {
+        record("max_inertia_number", r.max_inertia_number);
+    }
     for key in ["bed_height", "particles", "bonds", "steps", "dt"] {
         record(key, r[key]);
     }

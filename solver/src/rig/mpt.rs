@@ -32,6 +32,10 @@ pub struct MptConfig {
     pub settle_energy: f64,
     /// … or after this simulated time [s].
     pub settle_time: f64,
+    /// Density (mass) scaling of the compression, 1 = none: the settled bed's masses are
+    /// multiplied by it, the time step grows by its square root. Quasi-static as long as the
+    /// inertia number stays below QUASI_STATIC_LIMIT.
+    pub density_scale: f64,
     pub seed: u64,
 }
 
@@ -48,6 +52,7 @@ impl Default for MptConfig {
             settle_damping: 0.5,
             settle_energy: 1.0e-10,
             settle_time: 0.02,
+            density_scale: 1.0,
             seed: 1,
         }
     }
@@ -64,6 +69,7 @@ impl MptConfig {
         positive("sample_strain", self.sample_strain)?;
         positive("dt_safety", self.dt_safety)?;
         positive("settle_time", self.settle_time)?;
+        positive("density_scale", self.density_scale)?;
         Ok(())
     }
 }
@@ -78,6 +84,9 @@ pub struct MptSample {
     /// Force on the bottom plate: the difference to the punch force is wall friction.
     pub bottom_force: f64,
     pub broken_bonds: usize,
+    /// I = strain rate · mean primary diameter · √(density / stress), with the scaled density;
+    /// NaN while the punch carries no load.
+    pub inertia_number: f64,
 }
 
 /// Random non-overlapping centres for `count` spheres of radius `rb` in a cylinder of radius
@@ -143,6 +152,9 @@ pub struct MptRun {
     pub bed_height: f64,
     area: f64,
     initial_bonds: usize,
+    /// Mean primary diameter [m] and (scaled) particle density [kg/m³] of the inertia number.
+    primary_diameter: f64,
+    density: f64,
 }
 
 /// A bed as placed, before it settles: the agglomerates at random in the cylinder on the bottom
@@ -258,6 +270,23 @@ impl MptRun {
         punch_wall.displacement = DVec3::ZERO;
         punch_wall.velocity = DVec3::new(0.0, 0.0, -config.speed);
         base.contacts.valid = false;
+        // Scaled after settling, so that scaled and unscaled compressions start from one bed.
+        if config.density_scale != 1.0 {
+            let f = config.density_scale;
+            base.materials.iter_mut().for_each(|m| m.density *= f);
+            base.particles.mass.iter_mut().for_each(|m| *m *= f);
+            base.particles.inertia.iter_mut().for_each(|i| *i *= f);
+            base.options.dt = Some(config.dt_safety * timestep::advise(&base).critical);
+        }
+        let n = base.particles.len().max(1) as f64;
+        let primary_diameter = base.particles.radius.iter().map(|r| 2.0 * r).sum::<f64>() / n;
+        let volume: f64 = base
+            .particles
+            .radius
+            .iter()
+            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+            .sum();
+        let density = base.particles.mass.iter().sum::<f64>() / volume.max(f64::MIN_POSITIVE);
         Ok(MptRun {
             initial_bonds: base.bonds.intact_count(),
             scene: base,
@@ -267,6 +296,8 @@ impl MptRun {
             samples: Vec::new(),
             bed_height,
             area: std::f64::consts::PI * rc * rc,
+            primary_diameter,
+            density,
         })
     }
 
@@ -286,14 +317,47 @@ impl MptRun {
 
     pub fn sample(&mut self) {
         let punch_force = self.scene.walls[self.punch.index()].normal_force();
+        let stress = punch_force / self.area;
+        let rate = self.config.speed / self.bed_height;
+        let inertia_number = if stress > 0.0 {
+            rate * self.primary_diameter * (self.density / stress).sqrt()
+        } else {
+            f64::NAN
+        };
         self.samples.push(MptSample {
             time: self.scene.time,
             strain: self.strain(),
-            stress: punch_force / self.area,
+            stress,
             punch_force,
             bottom_force: self.scene.walls[self.bottom.index()].normal_force(),
             broken_bonds: self.initial_bonds - self.scene.bonds.intact_count(),
+            inertia_number,
         });
+    }
+
+    /// The largest inertia number over the samples that carry at least a tenth of the peak
+    /// stress (the loaded part of the curve: at first contact the stress, and with it the number's
+    /// denominator, is near zero), or NaN without load.
+    pub fn loaded_inertia_number(&self) -> f64 {
+        let peak = self.samples.iter().map(|s| s.stress).fold(0.0, f64::max);
+        self.samples
+            .iter()
+            .filter(|s| peak > 0.0 && s.stress >= 0.1 * peak)
+            .map(|s| s.inertia_number)
+            .fold(f64::NAN, f64::max)
+    }
+
+    /// What the user should know about the run: an inertia number above the quasi-static limit.
+    pub fn warnings(&self) -> Vec<String> {
+        let i = self.loaded_inertia_number();
+        if i > super::spt::QUASI_STATIC_LIMIT {
+            vec![format!(
+                "inertia number {i:.2e} exceeds {:.0e}: the compression is not quasi-static; lower the punch speed or the density_scale",
+                super::spt::QUASI_STATIC_LIMIT
+            )]
+        } else {
+            Vec::new()
+        }
     }
 
     /// Compresses to the configured strain, sampling as it goes; `after_sample` sees the run after

@@ -16,7 +16,7 @@ use rhai::{Map, INT};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-const OWN_KEYS: [&str; 13] = [
+const OWN_KEYS: [&str; 14] = [
     "wall_material",
     "count",
     "cylinder_diameter",
@@ -28,6 +28,7 @@ const OWN_KEYS: [&str; 13] = [
     "settle_damping",
     "settle_energy",
     "settle_time",
+    "density_scale",
     "checkpoint",
     "checkpoint_every",
 ];
@@ -50,6 +51,7 @@ fn config(o: &OptionMap, seed: u64) -> ScriptResult<MptConfig> {
         settle_damping: o.non_negative_or("settle_damping", d.settle_damping)?,
         settle_energy: o.non_negative_or("settle_energy", d.settle_energy)?,
         settle_time: o.number_or("settle_time", d.settle_time)?,
+        density_scale: o.number_or("density_scale", d.density_scale)?,
         seed,
     })
 }
@@ -71,6 +73,26 @@ fn result_map(run: &MptRun) -> Map {
     put(
         "broken_bonds",
         samples_curve(run, |s| s.broken_bonds as f64, "broken_bonds"),
+    );
+    // Only where the punch carries load: the number is undefined without a stress.
+    let loaded: Vec<&MptSample> = run
+        .samples
+        .iter()
+        .filter(|s| s.inertia_number.is_finite())
+        .collect();
+    put(
+        "inertia_number",
+        curve_of(
+            loaded.iter().map(|s| s.strain).collect(),
+            loaded.iter().map(|s| s.inertia_number).collect(),
+            "strain",
+            "inertia_number",
+        ),
+    );
+    put("max_inertia_number", run.loaded_inertia_number().into());
+    put(
+        "warnings",
+        Dynamic::from_array(run.warnings().into_iter().map(Dynamic::from).collect()),
     );
     put("bed_height", run.bed_height.into());
     put("particles", (run.scene.particles.len() as INT).into());
