@@ -9,6 +9,11 @@
 //! GPU advance ends with reading the whole state back, which `s_per_step` includes; one more
 //! advance of twice the steps gives the cost of a step alone (`s_per_step_marginal`) and of the
 //! rest of an advance.
+//!
+//! Projections: the steps to 20 % strain at the rig's default punch speed (0.05 m/s) over a bed
+//! height projected from a packing fraction (SETTLED_PACKING), and the hours they take at the
+//! measured seconds per step, unscaled and with density scaling × 100 (a step √100 = 10 times
+//! as long).
 
 use super::report::{machine, summary, Figures};
 use super::BenchArgs;
@@ -28,8 +33,16 @@ fn err(e: impl std::fmt::Display) -> String {
     e.to_string()
 }
 
-/// The placed bed and the seconds it took to build.
-fn bed(model: PaperModel, count: usize) -> Result<(Scene, f64), String> {
+/// Packing fraction of the agglomerates' bounding spheres in the settled bed, for the projected
+/// bed height: an assumption (random close packing of spheres is about 0.64; loose random packing
+/// 0.55–0.6), stated with the figures.
+const SETTLED_PACKING: f64 = 0.6;
+
+/// The strain the papers' bed was compressed to.
+const FINAL_STRAIN: f64 = 0.2;
+
+/// The placed bed, the seconds it took to build, and the settled bed height it projects to [m].
+fn bed(model: PaperModel, count: usize) -> Result<(Scene, f64, f64), String> {
     let t0 = Instant::now();
     let agg = match model {
         PaperModel::Lf228 => generate_lf(&LfParams {
@@ -48,7 +61,14 @@ fn bed(model: PaperModel, count: usize) -> Result<(Scene, f64), String> {
         ..Default::default()
     };
     let bed = MptRun::place(scene, &agg, &materials, steel, &config).map_err(err)?;
-    Ok((bed.scene, t0.elapsed().as_secs_f64()))
+    let rb = agg.bounding_radius();
+    let volume = count as f64 * 4.0 / 3.0 * std::f64::consts::PI * rb.powi(3);
+    let area = std::f64::consts::PI * (0.5 * config.cylinder_diameter).powi(2);
+    Ok((
+        bed.scene,
+        t0.elapsed().as_secs_f64(),
+        volume / (SETTLED_PACKING * area),
+    ))
 }
 
 /// A backend with the worker threads it reports.
@@ -74,7 +94,11 @@ fn backends(args: &BenchArgs) -> Result<Vec<Timed>, String> {
 pub fn run(args: &BenchArgs, model: PaperModel) -> Result<Vec<Figures>, String> {
     let count = args.count.unwrap_or(FULL_COUNT);
     let name = if model == PaperModel::Lf228 { "lf" } else { "hf" };
-    let (mut scene, setup_s) = bed(model, count)?;
+    let (mut scene, setup_s, bed_height) = bed(model, count)?;
+    // Steps to FINAL_STRAIN at the rig's default punch speed; density scaling × f lengthens the
+    // step by √f.
+    let dt = scene.options.dt.unwrap_or(f64::NAN);
+    let steps_to_end = FINAL_STRAIN * bed_height / (MptConfig::default().speed * dt);
     let (np, nb) = (scene.particles.len(), scene.bonds.len());
     let bytes_placed = scene.host_bytes();
     let (warm, timed) = (args.warm.unwrap_or(1), args.timed.unwrap_or(3).max(1));
@@ -124,6 +148,10 @@ pub fn run(args: &BenchArgs, model: PaperModel) -> Result<Vec<Figures>, String> 
                 "bytes_host_placed": bytes_placed,
                 "bytes_device_per_particle": gpu.then(|| backend.device_bytes() as f64 / np.max(1) as f64),
                 "dt_s": scene.options.dt,
+                "bed_height_projected_m": bed_height,
+                "steps_to_20_percent_strain": steps_to_end,
+                "projected_h_to_20_percent": steps_to_end * med / timed as f64 / 3600.0,
+                "projected_h_to_20_percent_density_scale_100": steps_to_end / 10.0 * med / timed as f64 / 3600.0,
             })),
         });
     }
