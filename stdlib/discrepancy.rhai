@@ -111,6 +111,9 @@ private fn checked_options(opts) {
     if type_of(o.replicates) != "i64" || o.replicates < 1 {
         throw `discrepancy::make_data: ``replicates`` = ${o.replicates}: needs a whole number >= 1`;
     }
+    for key in ["speeds", "youngs", "breakage_strain"] {
+        expect("discrepancy::make_data", key, o[key], "array of numbers");
+    }
     if o.speeds.len() == 0 || o.speeds.some(|v| !(v.to_float() > 0.0)) {
         throw `discrepancy::make_data: ``speeds`` = ${o.speeds}: needs one or more speeds > 0`;
     }

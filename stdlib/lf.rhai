@@ -35,7 +35,8 @@ fn parameters() {
 // The test itself: agglomerate size and seed, plate speed, sampling and stop, and the effects of
 // the effect library switched on (`effects: #{ rolling: #{ friction: 0.05 } }`, see
 // `dembpm info --effects`). The defaults are the papers' particle (D = 2.28 mm, primaries
-// 0.25 mm) at the rig's quasi-static speed, without effects.
+// 0.25 mm) at the rig's quasi-static speed, without effects. `stop_fraction` 0 never stops the
+// test on the force drop (run_spt's `()`).
 fn rig() {
     #{ diameter: 2.28e-3, primary_diameter: 0.25e-3, seed: 1, speed: 0.05, max_displacement: 0.4e-3,
        sample_spacing: 1.0e-6, dt_safety: 0.1, stop_fraction: 0.08, effects: #{} }
@@ -84,7 +85,8 @@ fn spt_options(p, r) {
                                              bond_diameter_ratio: p.bond_diameter_ratio, seed: r.seed }));
     #{ agglomerate: agg, plate_material: steel, scene: s, seed: r.seed, speed: r.speed,
        max_displacement: r.max_displacement, sample_spacing: r.sample_spacing,
-       dt_safety: r.dt_safety, stop_fraction: r.stop_fraction, effects: r.effects }
+       dt_safety: r.dt_safety, stop_fraction: if r.stop_fraction > 0.0 { r.stop_fraction } else { () },
+       effects: r.effects }
 }
 
 // One single-particle test per parameter map, as one batch (all CPU cores or one GPU
@@ -130,7 +132,7 @@ fn rig_from_args(defaults) {
         sample_spacing: given(defaults, "sample_spacing", d.sample_spacing / 1.0e-6) * 1.0e-6,
         speed: given(defaults, "speed", d.speed),
         dt_safety: given(defaults, "dt_safety", d.dt_safety),
-        stop_fraction: if stop > 0.0 { stop } else { () },
+        stop_fraction: stop,
         seed: given(defaults, "agglomerate_seed", d.seed)
     }
 }

@@ -189,7 +189,15 @@ fn run(sets, runner, opts) {
         }
     }
     let file = o.file != "";
-    let table = if file { csv_appender(o.file, columns(names, o.outputs)) } else { () };
+    let table = ();
+    if file {
+        try {
+            table = csv_appender(o.file, columns(names, o.outputs));
+        } catch (e) {
+            throw `sweep::run: ``file`` ${o.file}, for the columns ${columns(names, o.outputs)} ` +
+                  `(the parameters, then ``outputs``): ${e}`;
+        }
+    }
     let done = finished(if file { table.rows } else { [] }, sets, names, o.file);
     let failures_path = if file { failures_file(o.file) } else { "" };
     let failed = recorded_failures(failures_path, sets);

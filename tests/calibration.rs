@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 const SMALL_RIG: &str = r#"
     import "lf" as lf;
     let rig = #{ diameter: 1.0 * mm, max_displacement: 0.15 * mm, speed: 1.0, sample_spacing: 1.0e-9,
-                 stop_fraction: () };
+                 stop_fraction: 0.0 };
 "#;
 
 fn run_ok(dir: &Path, name: &str, body: &str, extra: &[&str]) -> cli::Output {

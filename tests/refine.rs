@@ -213,7 +213,7 @@ fn the_fit_recovers_e_and_the_breakage_strain_of_a_simulated_curve() {
         import "refine" as refine;
         let reach = 0.1 * mm;
         let rig = #{ diameter: 1.0 * mm, max_displacement: reach, speed: 1.0, sample_spacing: 1.0e-9,
-                     stop_fraction: () };
+                     stop_fraction: 0.0 };
         let truth = [800.0e6, 0.0025];
         let as_set = |x| #{ youngs: x[0], breakage_strain: x[1] };
         let reference = lf::spt_batch([as_set.call(truth)], rig)[0];

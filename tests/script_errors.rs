@@ -233,6 +233,22 @@ catalogue! {
          run_spt(#{ agglomerate: agg, plate_material: steel, max_displacement: 0.1 * mm, sample_spacing: 1.0,\n\
                     contact: #{ restitution: 0.5, sliding_friction: 0.5 } });", []
         => ["`sample_spacing`", "max_displacement"] at 5;
+    fuzz_library_option_set_to_unit_keeps_its_default:
+        // `noise: ()` once replaced the default and failed in arithmetic; now the call reaches its
+        // own check of the folder.
+        "import \"discrepancy\" as d;\nd::make_data(out_dir(), #{ noise: () });", []
+        => ["discrepancy::make_data:", "output folder"] at 4;
+    fuzz_make_data_speed_that_is_not_a_number:
+        "import \"discrepancy\" as d;\nd::make_data(out(\"data\"), #{ speeds: [1.0, \"a\"] });", []
+        => ["discrepancy::make_data: `speeds` must be an array of numbers", "element 1"] at 4;
+    fuzz_bar_plot_labels_for_no_values:
+        "bar_plot(#{ file: out(\"b.svg\"), categories: [\"a\"], values: [], labels: [\"x\"] });", []
+        => ["bar_plot: `labels` has 1 entries", "`values`"] at 3;
+    fuzz_sweep_file_of_another_study:
+        "import \"sweep\" as sweep;\nlet run = |b| b.map(|s| #{ x: 1.0, y: 2.0 });\n\
+         sweep::run([#{ a: 1.0 }], run, #{ outputs: [\"x\"], file: out(\"s.csv\") });\n\
+         sweep::run([#{ a: 1.0 }], run, #{ outputs: [\"y\"], file: out(\"s.csv\") });", []
+        => ["sweep::run: `file`", "`outputs`", "header"] at 6;
     fuzz_plot_file_without_a_plot_extension:
         "plot(#{ file: out(\"chart\"), curves: [curve([0.0, 1.0], [0.0, 1.0])] });", []
         => ["`file`", ".png or .svg"] at 3;

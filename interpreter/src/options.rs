@@ -78,6 +78,11 @@ impl<'a> OptionMap<'a> {
         Ok(OptionMap { engine, what, map })
     }
 
+    /// The function reading the map.
+    pub fn what(&self) -> &str {
+        self.what
+    }
+
     /// The value of `key`; a key set to `()` counts as absent, so `args.x ?? ()`-style values work.
     fn get(&self, key: &str) -> Option<&'a Dynamic> {
         self.map.get(key).filter(|v| !v.is_unit())

@@ -24,14 +24,17 @@ fn curves(o: &OptionMap) -> ScriptResult<Vec<Curve>> {
         .collect()
 }
 
-fn labels(o: &OptionMap, count: usize) -> ScriptResult<Vec<String>> {
+/// The series' labels: one per entry of the option `series` (`curves`, `values`), which has
+/// `count` of them.
+fn labels(o: &OptionMap, series: &str, count: usize) -> ScriptResult<Vec<String>> {
     if !o.has("labels") {
         return Ok(vec![String::new(); count]);
     }
     let list = texts(o, "labels")?;
     if list.len() != count {
         return Err(script_error(format!(
-            "plot: {} labels for {count} series",
+            "{}: `labels` has {} entries for the {count} series of `{series}`",
+            o.what(),
             list.len()
         )));
     }
@@ -83,7 +86,7 @@ pub mod functions {
     pub fn line_plot(ctx: NativeCallContext, opts: Map) -> ScriptResult<()> {
         let o = OptionMap::new(ctx.engine(), "plot", &opts, &keys(&["curves"]))?;
         let curves = curves(&o)?;
-        let series = labels(&o, curves.len())?
+        let series = labels(&o, "curves", curves.len())?
             .into_iter()
             .zip(curves)
             .map(|(label, c)| Series::new(label, c.x, c.y))
@@ -108,7 +111,7 @@ pub mod functions {
                 ))),
             })
             .collect::<ScriptResult<Vec<_>>>()?;
-        let series = labels(&o, rows.len())?
+        let series = labels(&o, "values", rows.len())?
             .into_iter()
             .zip(rows)
             .map(|(label, y)| Series::new(label, Vec::new(), y))

@@ -211,7 +211,7 @@ pub mod functions {
 
     /// `defaults` with the entries of `opts`, the option map of library function `what`: every
     /// key must be one of the defaults' and its value of the default's kind (a `()` default takes
-    /// anything).
+    /// anything; a `()` value counts as absent).
     #[rhai_fn(return_raw)]
     pub fn merge_options(
         ctx: NativeCallContext,
@@ -244,8 +244,11 @@ pub mod functions {
             } else {
                 Some(engine.map_type_name(default.type_name()).to_string())
             };
-            // A `()` value passes as given: the library reads it as absent, like the bindings.
-            if let (Some(kind), false) = (kind, value.is_unit()) {
+            // A `()` value counts as absent, as in the bindings' option maps: the default stays.
+            if value.is_unit() {
+                continue;
+            }
+            if let Some(kind) = kind {
                 check(engine, what, key, value, &kind)?;
             }
             merged.insert(key.clone(), value.clone());
