@@ -5,11 +5,10 @@
 
 mod cli;
 
-use cli::{binary, dembpm, repo, scratch, script};
+use cli::{dembpm, kill_when, repo, scratch, script};
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// A test-sized LF single-particle test: a 1 mm agglomerate (42 primaries), 15 % compression, a
 /// fast plate, no stop on the force drop, and a sample at every step. Sampling every step makes a
@@ -238,14 +237,6 @@ fn a_killed_calibration_resumes_to_the_uninterrupted_result() {
     let data = format!("data={}", data.display());
     let (whole, cut) = (scratch("calibration-kill-whole"), scratch("calibration-kill-cut"));
     calibrate(&whole, &data, "iterations=4");
-    let mut child = Command::new(binary())
-        .args(calibration_args(&data, "iterations=4"))
-        .current_dir(&cut)
-        .env_remove("DEMBPM_STDLIB")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("the binary starts");
     let checkpoint = cut.join("out/fit_checkpoint.json");
     let calls = || {
         std::fs::read_to_string(&checkpoint)
@@ -253,20 +244,9 @@ fn a_killed_calibration_resumes_to_the_uninterrupted_result() {
             .and_then(|t| serde_json::from_str::<Value>(&t).ok())
             .map_or(0, |v| v["calls"].as_array().map_or(0, |c| c.len()))
     };
-    let start = Instant::now();
-    while calls() < 2 {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the fit ended before it could be killed"
-        );
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "no checkpoint appeared"
-        );
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    child.kill().expect("the fit is killed");
-    child.wait().unwrap();
+    let args = calibration_args(&data, "iterations=4");
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    kill_when(&args, &cut, Duration::from_secs(120), || calls() >= 2);
     assert!(
         !cut.join("out/fitted.json").exists(),
         "killed before the fit ended"
@@ -417,27 +397,9 @@ fn a_failed_sweep_run_is_recorded_and_retried_not_counted_as_done() {
 /// Starts `interrupted.rhai` in `dir`, kills it as soon as its CSV holds `rows` data rows, and returns
 /// how many rows the file kept.
 fn kill_once_rows_exist(dir: &Path, rows: usize) -> usize {
-    let mut child = Command::new(binary())
-        .args(SWEEP_ARGS)
-        .current_dir(dir)
-        .env_remove("DEMBPM_STDLIB")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("the binary starts");
     let csv = dir.join("out/sweep.csv");
-    let start = Instant::now();
     let count = || std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count().saturating_sub(1));
-    while count() < rows {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the sweep ended before it could be interrupted"
-        );
-        assert!(start.elapsed() < Duration::from_secs(120), "no rows appeared");
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.kill().expect("the sweep is killed");
-    child.wait().unwrap();
+    kill_when(&SWEEP_ARGS, dir, Duration::from_secs(120), || count() >= rows);
     count()
 }
 

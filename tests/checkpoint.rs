@@ -6,10 +6,9 @@
 
 mod cli;
 
-use cli::{binary, dembpm, scratch, script};
+use cli::{dembpm, kill_when, scratch, script};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// A bonded agglomerate (micro-cracking bonds, so the counter-based random numbers matter)
 /// crushed between two plates. `mode`: "whole" runs 6000 steps; "first" runs 3000 and saves
@@ -165,28 +164,8 @@ fn a_killed_run_resumes_from_its_checkpoint_to_the_uninterrupted_state() {
     let cut = scratch("checkpoint-loop-cut");
     std::fs::write(cut.join("loop.rhai"), &source).unwrap();
     let args = ["script", "loop.rhai", "--out", "out", "--backend", "cpu"];
-    let mut child = Command::new(binary())
-        .args(args)
-        .current_dir(&cut)
-        .env_remove("DEMBPM_STDLIB")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("the binary starts");
-    let start = Instant::now();
-    while !cut.join("out/run.ckpt").exists() {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before it could be killed"
-        );
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no checkpoint appeared"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.kill().expect("the run is killed");
-    child.wait().unwrap();
+    let checkpoint = cut.join("out/run.ckpt");
+    kill_when(&args, &cut, Duration::from_secs(60), || checkpoint.exists());
     assert!(!cut.join("out/end.ckpt").exists(), "killed in the middle");
     let resumed = dembpm(&args, &cut, "");
     assert_eq!(resumed.code, 0, "{}", resumed.all());
@@ -285,28 +264,10 @@ fn a_killed_multi_particle_test_goes_on_from_its_checkpoint() {
     );
 
     let cut = scratch("checkpoint-mpt-cut");
-    let mut child = Command::new(binary())
-        .args(mpt_args(&[]))
-        .current_dir(&cut)
-        .env_remove("DEMBPM_STDLIB")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("the binary starts");
-    let start = Instant::now();
-    while !cut.join("out/mpt.ckpt").exists() {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the test ended before it could be killed"
-        );
-        assert!(
-            start.elapsed() < Duration::from_secs(300),
-            "no checkpoint appeared"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.kill().expect("the test is killed");
-    child.wait().unwrap();
+    let args = mpt_args(&[]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let checkpoint = cut.join("out/mpt.ckpt");
+    kill_when(&args, &cut, Duration::from_secs(300), || checkpoint.exists());
     assert!(!cut.join("out/mpt_curve.csv").exists(), "killed in the middle");
     let resumed = run_mpt(&cut, &[]);
     assert_eq!(resumed.code, 0, "{}", resumed.all());

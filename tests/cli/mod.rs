@@ -119,6 +119,30 @@ pub fn dembpm(args: &[&str], cwd: &Path, input: &str) -> Output {
     }
 }
 
+/// Starts `dembpm args` in `cwd`, waits until `ready()` holds (at most `limit`), then sends it
+/// SIGKILL: a real kill in the middle of a run. Fails if the run ends before `ready()`.
+pub fn kill_when(args: &[&str], cwd: &Path, limit: std::time::Duration, ready: impl Fn() -> bool) {
+    let mut child = Command::new(binary())
+        .args(args)
+        .current_dir(cwd)
+        .env_remove("DEMBPM_STDLIB")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("the binary starts");
+    let start = std::time::Instant::now();
+    while !ready() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it could be killed"
+        );
+        assert!(start.elapsed() < limit, "the run was not ready within {limit:?}");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().expect("the run is killed");
+    child.wait().unwrap();
+}
+
 /// Writes `source` as `dir/name` and runs it with `dembpm script` and `extra` arguments, output
 /// into `dir/out`.
 pub fn script(dir: &Path, name: &str, source: &str, extra: &[&str]) -> Output {
