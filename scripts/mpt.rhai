@@ -60,6 +60,10 @@ s.interaction(poraver, steel, #{ restitution: 0.5, sliding_friction: 0.8 });
 let agg = agglomerate_lf(#{ diameter: diameter, primary_diameter: primary_diameter, material: poraver,
                             bond: bond, bond_diameter_ratio: 0.8, seed: seed });
 print(`${count} LF agglomerates of ${agg.particle_count} primaries and ${agg.bond_count} bonds`);
+if count == 10 && diameter == 1.0 * mm {
+    print("the default reduced bed: about 2-3 minutes on two cores (the papers' bed, --set count=2306 " +
+          "--set diameter=2.28 --set cylinder_diameter=30, is a GPU job: docs/benchmarks.md)");
+}
 
 let r = rigs::mpt(#{ agglomerate: agg, wall_material: steel, scene: s, count: count,
                      cylinder_diameter: cylinder_diameter, speed: speed, max_strain: max_strain,

@@ -35,7 +35,8 @@ impl Progress {
         if self.bar.is_none() && self.start.elapsed() >= QUIET_FOR {
             let bar = ProgressBar::new(self.total);
             let style =
-                ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} {msg}")
+                // The ETA extrapolates the rate so far: rough while a stage starts.
+                ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} {msg} (ETA {eta})")
                     .unwrap_or_else(|_| ProgressStyle::default_bar());
             bar.set_style(style);
             bar.set_prefix(self.label.clone());
