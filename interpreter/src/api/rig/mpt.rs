@@ -157,7 +157,11 @@ pub mod functions {
             // The placed bed and the settings decide the whole run: a checkpoint of another is refused.
             let fingerprint = checkpoint::fingerprint(&(&bed.scene, &config));
             let mut run = match &saved {
-                Some(path) if path.exists() => resumed(path, &fingerprint)?,
+                Some(path) if path.exists() => {
+                    // A full-scale bed takes gigabytes: gone before the checkpoint's copy comes.
+                    drop(bed);
+                    resumed(path, &fingerprint)?
+                }
                 _ => MptRun::settled(bed, config, &mut settle)?,
             };
             let (punch, bed) = (run.punch.index(), run.bed_height);
