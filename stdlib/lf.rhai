@@ -32,6 +32,16 @@ fn parameters() {
     }
 }
 
+// parameters() with the values scripts/calibrate.rhai fitted to the averaged curve of the
+// 2.0–2.5 mm fraction (docs/parameters.md, "Calibrated"; docs/figures/calibrate_lf_fitted.json):
+// what the multi-particle scripts use.
+fn calibrated() {
+    let p = parameters();
+    p.youngs = 364.24e6;
+    p.breakage_strain = 0.0043485;
+    p
+}
+
 // The test itself: agglomerate size and seed, plate speed, sampling and stop, and the effects of
 // the effect library switched on (`effects: #{ rolling: #{ friction: 0.05 } }`, see
 // `dembpm info --effects`). The defaults are the papers' particle (D = 2.28 mm, primaries

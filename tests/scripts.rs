@@ -171,6 +171,9 @@ fn mpt_script_runs_small_and_writes_its_outputs() {
         ("mpt_forces.csv", "strain,force_N"),
         ("mpt_bottom.csv", "strain,force_N"),
         ("mpt_bonds.csv", "strain,broken_bonds"),
+        ("mpt_wall.csv", "strain,force_N"),
+        ("mpt_energy.csv", "strain,energy_J"),
+        ("mpt_microcracks.csv", "strain,energy_J"),
     ] {
         let text = std::fs::read_to_string(out.join(file)).expect(file);
         assert!(text.starts_with(header), "{file}: {text}");

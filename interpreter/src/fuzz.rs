@@ -506,6 +506,26 @@ const KEYED: &[(&str, &[(&str, &str)])] = &[
         &[("diameter", "1.0e-3"), ("speed", "0.1"), ("seed", "2")],
     ),
     (
+        "hf::spt_options(OPTS, #{ diameter: 0.5e-3 })",
+        &[
+            ("youngs_scale", "0.5"),
+            ("breakage_strain_scale", "2.0"),
+            ("coating_poisson", "0.3"),
+            ("friction_wax_steel", "0.5"),
+            ("bond_diameter_ratio", "0.6"),
+        ],
+    ),
+    (
+        "rigs::agglomerate_library(|d, k| agg, OPTS)",
+        &[
+            ("min_diameter", "0.7e-3"),
+            ("max_diameter", "0.9e-3"),
+            ("bins", "2"),
+            ("per_bin", "1"),
+            ("seed", "3"),
+        ],
+    ),
+    (
         "lf::rig_from_args(OPTS)",
         &[("diameter", "1.0"), ("speed", "0.1"), ("agglomerate_seed", "2")],
     ),

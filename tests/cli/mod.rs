@@ -184,3 +184,34 @@ let steel = material("steel", #{ density: 7850.0, youngs: 210.0 * GPa, poisson: 
 let bm = bond_model("elastic", #{ youngs: 502.0 * MPa, poisson: 0.2, tensile_strength: 1.0 * MPa,
                                   shear_strength: 1.0 * MPa });
 "#;
+
+/// Force balance of a multi-particle compression: the punch's force is carried by the bottom plate
+/// and, through friction, by the cylinder wall (a small bed's weight is negligible), so
+/// punch − bottom − wall stays within `tolerance` of the punch force at every sample where the
+/// punch carries at least `loaded` of its peak. Returns the peak punch force and the wall's
+/// largest share [N].
+pub fn assert_forces_balance(
+    punch: &[f64],
+    bottom: &[f64],
+    wall: &[f64],
+    loaded: f64,
+    tolerance: f64,
+) -> (f64, f64) {
+    let peak = punch.iter().copied().fold(0.0, f64::max);
+    let mut checked = 0;
+    for k in 0..punch.len() {
+        if punch[k] >= loaded * peak {
+            let rest = punch[k] - bottom[k] - wall[k];
+            assert!(
+                rest.abs() <= tolerance * punch[k],
+                "sample {k}: punch {} bottom {} wall {}",
+                punch[k],
+                bottom[k],
+                wall[k]
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 5, "{checked} loaded samples");
+    (peak, wall.iter().copied().fold(0.0, f64::max))
+}

@@ -1,6 +1,7 @@
 //! The `mpt-scale` case (rigs.md "Full scale"): a multi-particle bed of 2306 agglomerates
-//! (`--count` for smaller ones) of the LF or HF 2.28 mm model, placed in the MPT cylinder as the rig
-//! places it but not settled. Figures: particles, bonds, the memory the solver holds (host: the
+//! (`--count` for smaller ones) of the LF or HF model, drawn from a library of the papers' fraction
+//! as scripts/mpt.rhai builds it (five diameter bins over 2.0–2.5 mm, two seeds each) and placed
+//! in the MPT cylinder as the rig places it, but not settled. Figures: particles, bonds, the memory the solver holds (host: the
 //! scene's columns; device: the buffers allocated on the adapter) and seconds per step, on the CPU
 //! backend and on a GPU adapter if there is one (a software one counts).
 //!
@@ -10,7 +11,9 @@
 //! advance of twice the steps gives the cost of a step alone (`s_per_step_marginal`) and of the
 //! rest of an advance.
 //!
-//! Projections: the steps to 20 % strain at the rig's default punch speed (0.05 m/s) over a bed
+//! Projections: the settling, as the fall of the placed column's top to the projected bed height
+//! under gravity slowed by the settling damping (a lower bound: the bed must then come to rest),
+//! unscaled and with the settling's density scaling × 100; the steps to 20 % strain at the rig's default punch speed (0.05 m/s) over a bed
 //! height projected from a packing fraction (SETTLED_PACKING), and the hours they take at the
 //! measured seconds per step, unscaled and with density scaling × 100 (a step √100 = 10 times
 //! as long).
@@ -21,7 +24,7 @@ use dembpm_solver::agglomerate::{generate_hf, generate_lf, HfParams, LfParams};
 use dembpm_solver::backend::Backend;
 use dembpm_solver::cpu::CpuBackend;
 use dembpm_solver::gpu::{AdapterPreference, GpuBackend};
-use dembpm_solver::rig::mpt::{MptConfig, MptRun};
+use dembpm_solver::rig::mpt::{MptBed, MptConfig};
 use dembpm_solver::rig::paper::{PaperModel, PaperParameters};
 use dembpm_solver::scene::Scene;
 use std::time::Instant;
@@ -41,34 +44,68 @@ const SETTLED_PACKING: f64 = 0.6;
 /// The strain the papers' bed was compressed to.
 const FINAL_STRAIN: f64 = 0.2;
 
-/// The placed bed, the seconds it took to build, and the settled bed height it projects to [m].
-fn bed(model: PaperModel, count: usize) -> Result<(Scene, f64, f64), String> {
+/// The library's diameter bins (centres over the papers' 2.0–2.5 mm fraction) and seeds per bin.
+const BINS: [f64; 5] = [2.05e-3, 2.15e-3, 2.25e-3, 2.35e-3, 2.45e-3];
+const PER_BIN: u64 = 2;
+
+/// A placed bed and what building it took.
+struct Placed {
+    scene: Scene,
+    library_s: f64,
+    place_s: f64,
+    /// The settled bed height it projects to, and the height of the placed column's top [m].
+    bed_height: f64,
+    top: f64,
+}
+
+fn bed(model: PaperModel, count: usize) -> Result<Placed, String> {
     let t0 = Instant::now();
-    let agg = match model {
-        PaperModel::Lf228 => generate_lf(&LfParams {
-            seed: 1,
-            ..Default::default()
-        }),
-        _ => generate_hf(&HfParams {
-            seed: 1,
-            ..Default::default()
-        }),
-    }
-    .map_err(err)?;
+    let members: Vec<(f64, u64)> = (0..BINS.len() as u64)
+        .flat_map(|b| (0..PER_BIN).map(move |k| (BINS[b as usize], 1 + b * PER_BIN + k)))
+        .collect();
+    let library = members
+        .iter()
+        .map(|&(diameter, seed)| match model {
+            PaperModel::Lf228 => generate_lf(&LfParams {
+                diameter,
+                seed,
+                ..Default::default()
+            }),
+            _ => generate_hf(&HfParams {
+                diameter,
+                seed,
+                ..Default::default()
+            }),
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(err)?;
+    let library_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
     let (scene, materials, steel) = PaperParameters::of(model).scene(1).map_err(err)?;
     let config = MptConfig {
         count,
         ..Default::default()
     };
-    let bed = MptRun::place(scene, &agg, &materials, steel, &config).map_err(err)?;
-    let rb = agg.bounding_radius();
-    let volume = count as f64 * 4.0 / 3.0 * std::f64::consts::PI * rb.powi(3);
+    let refs: Vec<_> = library.iter().collect();
+    let bed = MptBed::place(scene, &refs, &materials, steel, &config).map_err(err)?;
+    let place_s = t1.elapsed().as_secs_f64();
+    let mean_volume = library
+        .iter()
+        .map(|a| 4.0 / 3.0 * std::f64::consts::PI * a.bounding_radius().powi(3))
+        .sum::<f64>()
+        / library.len() as f64;
     let area = std::f64::consts::PI * (0.5 * config.cylinder_diameter).powi(2);
-    Ok((
-        bed.scene,
-        t0.elapsed().as_secs_f64(),
-        volume / (SETTLED_PACKING * area),
-    ))
+    let p = &bed.scene.particles;
+    let top = (0..p.len())
+        .map(|i| p.position[i].z + p.radius[i])
+        .fold(0.0, f64::max);
+    Ok(Placed {
+        library_s,
+        place_s,
+        bed_height: count as f64 * mean_volume / (SETTLED_PACKING * area),
+        top,
+        scene: bed.scene,
+    })
 }
 
 /// A backend with the worker threads it reports.
@@ -94,7 +131,15 @@ fn backends(args: &BenchArgs) -> Result<Vec<Timed>, String> {
 pub fn run(args: &BenchArgs, model: PaperModel) -> Result<Vec<Figures>, String> {
     let count = args.count.unwrap_or(FULL_COUNT);
     let name = if model == PaperModel::Lf228 { "lf" } else { "hf" };
-    let (mut scene, setup_s, bed_height) = bed(model, count)?;
+    let Placed {
+        mut scene,
+        library_s,
+        place_s,
+        bed_height,
+        top,
+    } = bed(model, count)?;
+    let settle = MptConfig::default().settle_damping;
+    let fall_s = (2.0 * (top - bed_height).max(0.0) / (9.81 * (1.0 - settle))).sqrt();
     // Steps to FINAL_STRAIN at the rig's default punch speed; density scaling × f lengthens the
     // step by √f.
     let dt = scene.options.dt.unwrap_or(f64::NAN);
@@ -144,7 +189,15 @@ pub fn run(args: &BenchArgs, model: PaperModel) -> Result<Vec<Figures>, String> 
                 "s_per_advance_overhead": (med - marginal * timed as f64).max(0.0),
                 "warm_steps": warm,
                 "warm_s": first_s,
-                "setup_s": setup_s,
+                "setup_s": library_s + place_s,
+                "library_s": library_s,
+                "library_members": BINS.len() as u64 * PER_BIN,
+                "place_s": place_s,
+                "placed_top_m": top,
+                "settle_fall_s_projected": fall_s,
+                "settle_steps_projected": fall_s / dt,
+                "projected_h_settle": fall_s / dt * med / timed as f64 / 3600.0,
+                "projected_h_settle_density_scale_100": fall_s / dt / 10.0 * med / timed as f64 / 3600.0,
                 "bytes_host_placed": bytes_placed,
                 "bytes_device_per_particle": gpu.then(|| backend.device_bytes() as f64 / np.max(1) as f64),
                 "dt_s": scene.options.dt,

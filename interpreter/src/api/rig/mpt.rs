@@ -1,14 +1,17 @@
 //! Multi-particle compression: `run_mpt(opts)` — a bed of agglomerates in a cylinder, settled under
-//! gravity and compressed by a punch.
+//! gravity and compressed by a punch. `agglomerate` is one agglomerate or a library of them; `bed`
+//! names a file that keeps the settled bed for the next compression.
 
 use super::{curve_of, prepare, Frames, SHARED_KEYS};
+use crate::api::agglomerate::AgglomerateValue;
 use crate::backend;
 use crate::context::RunContext;
-use crate::errors::{guarded, OrScript, ScriptResult};
+use crate::errors::{bare_message, guarded, script_error, OrScript, ScriptResult};
 use crate::options::OptionMap;
 use crate::progress::Progress;
+use dembpm_solver::agglomerate::Agglomerate;
 use dembpm_solver::checkpoint;
-use dembpm_solver::rig::mpt::{MptConfig, MptRun, MptSample};
+use dembpm_solver::rig::mpt::{MptBed, MptConfig, MptRun, MptSample};
 use dembpm_solver::scene::Scene;
 use dembpm_solver::SolverError;
 use rhai::plugin::*;
@@ -16,7 +19,7 @@ use rhai::{Map, INT};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-const OWN_KEYS: [&str; 14] = [
+const OWN_KEYS: [&str; 16] = [
     "wall_material",
     "count",
     "cylinder_diameter",
@@ -28,9 +31,11 @@ const OWN_KEYS: [&str; 14] = [
     "settle_damping",
     "settle_energy",
     "settle_time",
+    "settle_density_scale",
     "density_scale",
     "checkpoint",
     "checkpoint_every",
+    "bed",
 ];
 
 /// Wall time between two checkpoints of a compression unless `checkpoint_every` or
@@ -51,6 +56,7 @@ fn config(o: &OptionMap, seed: u64) -> ScriptResult<MptConfig> {
         settle_damping: o.non_negative_or("settle_damping", d.settle_damping)?,
         settle_energy: o.non_negative_or("settle_energy", d.settle_energy)?,
         settle_time: o.number_or("settle_time", d.settle_time)?,
+        settle_density_scale: o.number_or("settle_density_scale", d.settle_density_scale)?,
         density_scale: o.number_or("density_scale", d.density_scale)?,
         seed,
     })
@@ -70,6 +76,12 @@ fn result_map(run: &MptRun) -> Map {
     put("curve", samples_curve(run, |s| s.stress, "stress_Pa"));
     put("punch_force", samples_curve(run, |s| s.punch_force, "force_N"));
     put("bottom_force", samples_curve(run, |s| s.bottom_force, "force_N"));
+    put("wall_force", samples_curve(run, |s| s.wall_force, "force_N"));
+    put("punch_work", samples_curve(run, |s| s.punch_work, "energy_J"));
+    put(
+        "microcrack_energy",
+        samples_curve(run, |s| s.microcrack_energy, "energy_J"),
+    );
     put(
         "broken_bonds",
         samples_curve(run, |s| s.broken_bonds as f64, "broken_bonds"),
@@ -99,7 +111,85 @@ fn result_map(run: &MptRun) -> Map {
     put("bonds", (run.scene.bonds.len() as INT).into());
     put("steps", (run.scene.steps as INT).into());
     put("dt", run.scene.options.dt.unwrap_or(f64::NAN).into());
+    let settling = run.settling();
+    put("settle_time", settling.time.into());
+    put("settle_energy", settling.energy.into());
+    put("settled", settling.converged.into());
     m
+}
+
+/// `agglomerate` as given: one agglomerate, or a library (an array of them, each placed copy drawing
+/// a member). Returns the options with the first member in the library's place, which is what the
+/// shared `prepare` reads, and the members (none for a single agglomerate).
+fn split_library(opts: &Map) -> ScriptResult<(Map, Vec<AgglomerateValue>)> {
+    let Some(array) = opts
+        .get("agglomerate")
+        .and_then(|v| v.read_lock::<rhai::Array>().map(|a| a.clone()))
+    else {
+        return Ok((opts.clone(), Vec::new()));
+    };
+    let members = array
+        .into_iter()
+        .enumerate()
+        .map(|(k, v)| {
+            let name = v.type_name().to_string();
+            v.try_cast::<AgglomerateValue>().ok_or_else(|| {
+                script_error(format!(
+                    "mpt: `agglomerate`[{k}] must be an agglomerate, got {name}"
+                ))
+            })
+        })
+        .collect::<ScriptResult<Vec<_>>>()?;
+    let Some(first) = members.first() else {
+        return Err(script_error(
+            "mpt: `agglomerate` is an empty library: give one agglomerate or an array of them",
+        ));
+    };
+    let mut opts = opts.clone();
+    opts.insert("agglomerate".into(), Dynamic::from(first.clone()));
+    Ok((opts, members))
+}
+
+/// The library's geometries, each with the size spread of the run's effects; every member must
+/// map to the first member's materials and bonds, since a bed has one set of them.
+fn library_geometry(
+    members: Vec<AgglomerateValue>,
+    first: &AgglomerateValue,
+    cv: Option<f64>,
+) -> ScriptResult<Vec<Agglomerate>> {
+    let want = first.assignment()?;
+    members
+        .into_iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let m = match cv {
+                Some(cv) => m
+                    .with_size_cv(cv)
+                    .map_err(|e| script_error(format!("mpt: `agglomerate`[{k}]: {}", bare_message(&e))))?,
+                None => m,
+            };
+            if m.assignment()? != want {
+                return Err(script_error(format!(
+                    "mpt: `agglomerate`[{k}] has other materials, bond models or bond diameter ratio than `agglomerate`[0]: the members of a library must share them"
+                )));
+            }
+            Ok((*m.geometry).clone())
+        })
+        .collect()
+}
+
+/// The settled bed a `bed` file holds, if it was made from the same placed bed and settings.
+fn saved_bed(path: &Path, fingerprint: &str) -> Result<MptBed, SolverError> {
+    let (header, bed): (_, MptBed) = checkpoint::read(path, "mpt-bed")?;
+    if header.fingerprint != fingerprint || bed.settling.is_none() {
+        return Err(SolverError::invalid(
+            "bed",
+            path.display(),
+            "holds a bed of other agglomerates or settings; remove it or choose another file",
+        ));
+    }
+    eprintln!("mpt: the settled bed of {}", path.display());
+    Ok(bed)
 }
 
 /// The compression a checkpoint holds, if it was made by a test of the same settings.
@@ -128,12 +218,27 @@ pub mod functions {
     #[rhai_fn(return_raw)]
     pub fn run_mpt(ctx: NativeCallContext, opts: Map) -> ScriptResult<Map> {
         let known: Vec<&str> = SHARED_KEYS.iter().chain(&OWN_KEYS).copied().collect();
+        let (opts, members) = split_library(&opts)?;
         let o = OptionMap::new(ctx.engine(), "mpt", &opts, &known)?;
         let p = prepare(&ctx, "mpt", &o, "wall_material")?;
         let config = config(&o, p.state.scene.options.seed)?;
+        let cv = p
+            .state
+            .scene
+            .effects
+            .size_spread
+            .map(|_| p.state.scene.effects.size_cv());
+        let library = match members.is_empty() {
+            true => vec![(*p.agglomerate.geometry).clone()],
+            false => library_geometry(members, &p.agglomerate, cv)?,
+        };
         let mut frames = Frames::read(&o, config.max_strain / 8.0)?;
         let run_ctx = RunContext::of(&ctx);
         let saved = match o.text_opt("checkpoint")? {
+            Some(path) => Some(run_ctx.write_path("mpt", &path)?),
+            None => None,
+        };
+        let bed_file = match o.text_opt("bed")? {
             Some(path) => Some(run_ctx.write_path("mpt", &path)?),
             None => None,
         };
@@ -152,17 +257,34 @@ pub mod functions {
                 progress.set(0, || format!("settling, t = {:.2e} s", scene.time));
                 done
             };
-            let (geometry, materials) = (&p.agglomerate.geometry, &p.materials);
-            let bed = MptRun::place(p.state.scene, geometry, materials, p.wall, &config)?;
-            // The placed bed and the settings decide the whole run: a checkpoint of another is refused.
+            let members: Vec<&Agglomerate> = library.iter().collect();
+            let mut bed = MptBed::place(p.state.scene, &members, &p.materials, p.wall, &config)?;
+            // The placed bed and the settings decide the whole run: a checkpoint of another is
+            // refused. The settled bed depends on the settings of settling only.
             let fingerprint = checkpoint::fingerprint(&(&bed.scene, &config));
-            let mut run = match &saved {
-                Some(path) if path.exists() => {
+            let bed_fingerprint = checkpoint::fingerprint(&(&bed.scene, &config.bed_settings()));
+            let mut run = match (&saved, &bed_file) {
+                (Some(path), _) if path.exists() => {
                     // A full-scale bed takes gigabytes: gone before the checkpoint's copy comes.
                     drop(bed);
                     resumed(path, &fingerprint)?
                 }
-                _ => MptRun::settled(bed, config, &mut settle)?,
+                (_, Some(path)) if path.exists() => {
+                    drop(bed);
+                    MptRun::compress(saved_bed(path, &bed_fingerprint)?, config)?
+                }
+                _ => {
+                    let settling = bed.settle(&config, &mut settle)?;
+                    eprintln!(
+                        "mpt: the bed settled for {:.3e} s of simulated time, {:.2e} J per agglomerate at the end",
+                        settling.time, settling.energy
+                    );
+                    if let Some(path) = &bed_file {
+                        checkpoint::write(path, "mpt-bed", &bed_fingerprint, &bed)?;
+                        run_ctx.wrote(path);
+                    }
+                    MptRun::compress(bed, config)?
+                }
             };
             let (punch, bed) = (run.punch.index(), run.bed_height);
             let mut compress = |scene: &mut Scene, steps: u64| {
