@@ -73,6 +73,11 @@ private fn uniform(seed, what, k, j, i) {
 
 // A value in [low, high] from u in (0, 1): uniform, or uniform in log for "log".
 private fn drawn_in(range, u, what) {
+    // Effect ranges carry more than the two bounds (a scale, a default): only those two count.
+    let numeric = |x| ["f64", "i64"].contains(type_of(x));
+    if type_of(range) != "array" || range.len() < 2 || !numeric.call(range[0]) || !numeric.call(range[1]) {
+        throw `discrepancy::make_data: ``${what}`` must be a range [low, high], got ${range}`;
+    }
     let lo = range[0].to_float();
     let hi = range[1].to_float();
     if !(lo > 0.0 && hi >= lo) {

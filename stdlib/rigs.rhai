@@ -88,7 +88,14 @@ fn agglomerate_library(make, opts) {
     for b in 0..o.bins {
         let diameter = o.min_diameter + (b.to_float() + 0.5) * width;
         for k in 0..o.per_bin {
-            let a = make.call(diameter, o.seed + b * o.per_bin + k);
+            let seed = o.seed + b * o.per_bin + k;
+            let a = ();
+            try {
+                a = make.call(diameter, seed);
+            } catch (e) {
+                let why = if type_of(e) == "map" && "message" in e { e.message } else { e };
+                throw `rigs::agglomerate_library: make(${diameter}, ${seed}) failed (make takes a diameter and a seed): ${why}`;
+            }
             expect("rigs::agglomerate_library", "make(diameter, seed)", a, "agglomerate");
             library.push(a);
         }

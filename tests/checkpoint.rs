@@ -219,7 +219,7 @@ const MPT_SETTINGS: [&str; 7] = [
     "max_strain=0.3",
     "settle_time=0.003",
     "speed=0.5",
-    "frame_every=1.0",
+    "frame_every=0.05",
 ];
 
 fn mpt_args(extra: &[&'static str]) -> Vec<String> {
@@ -280,6 +280,11 @@ fn a_killed_multi_particle_test_goes_on_from_its_checkpoint() {
         std::fs::read_to_string(cut.join("out/mpt_curve.csv")).unwrap(),
         expected
     );
+    // The VTK series goes on: the frames written before the kill stay, and the index lists the
+    // frames of the uninterrupted run, numbers and times alike.
+    let index = |dir: &Path| std::fs::read_to_string(dir.join("out/frame.pvd")).unwrap();
+    assert!(index(&whole).matches("<DataSet").count() > 6, "{}", index(&whole));
+    assert_eq!(index(&cut), index(&whole));
 
     let other = run_mpt(&cut, &["seed=2"]);
     assert_eq!(other.code, 1, "{}", other.all());

@@ -252,6 +252,15 @@ catalogue! {
     fuzz_plot_file_without_a_plot_extension:
         "plot(#{ file: out(\"chart\"), curves: [curve([0.0, 1.0], [0.0, 1.0])] });", []
         => ["`file`", ".png or .svg"] at 3;
+    fuzz_bar_plot_without_categories:
+        "bar_plot(#{ file: out(\"b.svg\"), categories: [], values: [[1.0]], labels: [\"x\"] });", []
+        => ["`categories` is empty", "at least one category"] at 3;
+    fuzz_make_data_range_that_is_not_one:
+        "import \"discrepancy\" as d;\nd::make_data(out(\"data\"), #{ youngs: [] });", []
+        => ["discrepancy::make_data: `youngs` must be a range [low, high], got []"] at 4;
+    fuzz_agglomerate_library_maker_of_the_wrong_arity:
+        "import \"rigs\" as rigs;\nrigs::agglomerate_library(|x| x, #{});", []
+        => ["rigs::agglomerate_library: make(", "takes a diameter and a seed"] at 4;
 }
 
 /// Command-line mistakes exit with 2 and say what is wrong.

@@ -154,6 +154,42 @@ impl RunContext {
         stem: &Path,
         write: impl FnOnce(&mut VtkSeries) -> dembpm_solver::output::Result<Vec<PathBuf>>,
     ) -> Result<(), String> {
+        let (folder, name, key) = self.vtk_series(stem)?;
+        let mut r = self.record();
+        if !r.vtk.contains_key(&key) {
+            let series = VtkSeries::new(&folder, &name).map_err(|e| e.to_string())?;
+            r.vtk.insert(key.clone(), series);
+        }
+        let series = r.vtk.get_mut(&key).expect("inserted above");
+        let files = write(series).map_err(|e| e.to_string())?;
+        for f in files.iter().chain(std::iter::once(&key)) {
+            if !r.outputs.contains(f) {
+                r.outputs.push(f.clone());
+            }
+        }
+        Ok(())
+    }
+
+    /// Opens the series of `stem` as a run resumed from a checkpoint at simulated time `until`
+    /// left it (VtkSeries::resume): its next frame follows the last one written by then.
+    /// Returns the number of frames kept.
+    pub fn resume_vtk(&self, stem: &Path, until: f64) -> Result<usize, String> {
+        let (folder, name, key) = self.vtk_series(stem)?;
+        let series = VtkSeries::resume(&folder, &name, until).map_err(|e| e.to_string())?;
+        let frames = series.frames();
+        let mut r = self.record();
+        let kept = series.pvd().entries().iter().map(|e| folder.join(&e.file));
+        for file in kept.chain(std::iter::once(key.clone())) {
+            if !r.outputs.contains(&file) {
+                r.outputs.push(file);
+            }
+        }
+        r.vtk.insert(key, series);
+        Ok(frames)
+    }
+
+    /// The folder, file name stem and `.pvd` index of the VTK series named by `stem`.
+    fn vtk_series(&self, stem: &Path) -> Result<(PathBuf, String, PathBuf), String> {
         let stem = &self
             .write_path("vtk", &stem.to_string_lossy())
             .map_err(|e| bare_message(&e))?;
@@ -170,20 +206,8 @@ impl RunContext {
                     stem.display()
                 )
             })?;
-        let mut r = self.record();
         let key = folder.join(format!("{name}.pvd"));
-        if !r.vtk.contains_key(&key) {
-            let series = VtkSeries::new(&folder, &name).map_err(|e| e.to_string())?;
-            r.vtk.insert(key.clone(), series);
-        }
-        let series = r.vtk.get_mut(&key).expect("inserted above");
-        let files = write(series).map_err(|e| e.to_string())?;
-        for f in files.iter().chain(std::iter::once(&key)) {
-            if !r.outputs.contains(f) {
-                r.outputs.push(f.clone());
-            }
-        }
-        Ok(())
+        Ok((folder, name, key))
     }
 
     /// Fills the run's part of a manifest: outputs, seeds, notes and the arguments as parameters.

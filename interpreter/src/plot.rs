@@ -185,7 +185,7 @@ fn validate_lines(series: &[Series]) -> Result<(), String> {
 
 fn validate_bars(series: &[Series], categories: &[String]) -> Result<(), String> {
     if categories.is_empty() {
-        return Err("a bar chart needs at least one category".into());
+        return Err("`categories` is empty: a bar chart needs at least one category".into());
     }
     for s in series {
         if s.y.len() != categories.len() {

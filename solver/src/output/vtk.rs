@@ -207,6 +207,44 @@ impl PvdSeries {
         }
     }
 
+    /// The collection `write` left at `path`, read back for a run that goes on (empty if there is
+    /// none).
+    pub fn read(path: impl Into<PathBuf>) -> Result<Self> {
+        let path = path.into();
+        let text = match std::fs::read_to_string(&path) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(PvdSeries::new(path)),
+            Err(e) => return Err(io_error(&path)(e)),
+        };
+        let mut entries = Vec::new();
+        for (k, line) in text.lines().enumerate() {
+            if !line.trim_start().starts_with("<DataSet") {
+                continue;
+            }
+            let bad = |message: String| OutputError::Parse {
+                path: path.clone(),
+                line: k + 1,
+                message,
+            };
+            let field = |name: &str| {
+                let key = format!(" {name}=\"");
+                let start = line.find(&key).map(|at| at + key.len());
+                let value = start.and_then(|at| line[at..].find('"').map(|len| &line[at..at + len]));
+                value
+                    .map(unescape)
+                    .ok_or_else(|| bad(format!("a DataSet without `{name}`")))
+            };
+            let number = |name: &str| bad(format!("`{name}` is not a number"));
+            entries.push(PvdEntry {
+                time: field("timestep")?.parse().map_err(|_| number("timestep"))?,
+                group: field("group")?,
+                part: field("part")?.parse().map_err(|_| number("part"))?,
+                file: field("file")?,
+            });
+        }
+        Ok(PvdSeries { path, entries })
+    }
+
     /// Where the collection is written.
     pub fn path(&self) -> &Path {
         &self.path
@@ -311,6 +349,28 @@ impl VtkSeries {
             frames: 0,
             wall_segments: 48,
         })
+    }
+
+    /// The series of a run that goes on from a checkpoint taken at simulated time `until`: the
+    /// frames its index lists up to that time are kept, later ones (written after the checkpoint,
+    /// before the run stopped) are dropped, and numbering goes on after the last one kept.
+    pub fn resume(folder: impl Into<PathBuf>, stem: &str, until: f64) -> Result<Self> {
+        let mut series = Self::new(folder, stem)?;
+        let mut pvd = PvdSeries::read(series.pvd.path().to_path_buf())?;
+        pvd.entries.retain(|e| e.time <= until);
+        series.frames = pvd
+            .entries
+            .iter()
+            .filter_map(|e| frame_number(&e.file))
+            .max()
+            .map_or(0, |n| n + 1);
+        series.pvd = pvd;
+        Ok(series)
+    }
+
+    /// Frames written so far (kept ones of a resumed series included).
+    pub fn frames(&self) -> usize {
+        self.frames
     }
 
     /// The collection being maintained.
@@ -699,6 +759,20 @@ fn write_integers<T: std::fmt::Display>(
     close_array(out)
 }
 
+/// The number of a frame file `<stem>_<kind>_NNNNNN.vtu`.
+fn frame_number(file: &str) -> Option<usize> {
+    file.strip_suffix(".vtu")?.rsplit('_').next()?.parse().ok()
+}
+
+/// The inverse of `escape`.
+fn unescape(text: &str) -> String {
+    text.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&apos;", "'")
+        .replace("&amp;", "&")
+}
+
 /// Escapes text for use inside a double-quoted XML attribute.
 fn escape(text: &str) -> String {
     let mut escaped = String::with_capacity(text.len());
@@ -754,14 +828,6 @@ mod tests {
         fn numbers(&self) -> Vec<f64> {
             self.text.split_whitespace().map(|t| t.parse().unwrap()).collect()
         }
-    }
-
-    fn unescape(text: &str) -> String {
-        text.replace("&lt;", "<")
-            .replace("&gt;", ">")
-            .replace("&quot;", "\"")
-            .replace("&apos;", "'")
-            .replace("&amp;", "&")
     }
 
     fn parse_attributes(body: &str) -> Vec<(String, String)> {
@@ -1098,6 +1164,54 @@ mod tests {
         assert_eq!(summary[3], (2.5e-4, "0", "run_particles_000001.vtu"));
         assert!(sets.iter().all(|s| s.attr("group") == Some("")));
         assert!(!dir.join("frames/run.pvd.partial").exists());
+    }
+
+    /// A series resumed at the time of its second frame keeps the index entries of the first two
+    /// (the third was written after that checkpoint) and numbers its next frame 2; the index reads
+    /// back exactly as written, escaped names and times included.
+    #[test]
+    fn a_resumed_series_keeps_the_frames_up_to_its_checkpoint_and_numbers_on() {
+        let dir = scratch("resume");
+        let positions = [DVec3::ZERO, DVec3::X];
+        let particles = ParticleFrame {
+            positions: &positions,
+            ..Default::default()
+        };
+        let times = [0.0, 1.0e-5 / 3.0, 2.0e-5];
+        let mut series = VtkSeries::new(dir.join("f"), "a&b").unwrap();
+        for t in times {
+            series.write_frame(t, &particles, None, &[]).unwrap();
+        }
+        let written = series.pvd().entries().to_vec();
+        assert_eq!(
+            PvdSeries::read(series.pvd().path()).unwrap().entries(),
+            &written[..]
+        );
+
+        let mut resumed = VtkSeries::resume(dir.join("f"), "a&b", times[1]).unwrap();
+        assert_eq!(resumed.pvd().entries(), &written[..2]);
+        let next = resumed.write_frame(3.0e-5, &particles, None, &[]).unwrap();
+        assert_eq!(next, vec![dir.join("f/a&b_particles_000002.vtu")]);
+        let index = PvdSeries::read(resumed.pvd().path()).unwrap();
+        let files: Vec<&str> = index.entries().iter().map(|e| e.file.as_str()).collect();
+        assert_eq!(
+            files,
+            [
+                "a&b_particles_000000.vtu",
+                "a&b_particles_000001.vtu",
+                "a&b_particles_000002.vtu"
+            ]
+        );
+
+        let fresh = VtkSeries::resume(dir.join("none"), "x", 1.0).unwrap();
+        assert!(fresh.pvd().entries().is_empty());
+        std::fs::write(
+            dir.join("f/bad.pvd"),
+            "<DataSet timestep=\"x\" group=\"\" part=\"0\" file=\"a\"/>\n",
+        )
+        .unwrap();
+        let e = PvdSeries::read(dir.join("f/bad.pvd")).unwrap_err().to_string();
+        assert!(e.contains("bad.pvd:1") && e.contains("timestep"), "{e}");
     }
 
     #[test]

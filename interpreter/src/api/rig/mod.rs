@@ -135,6 +135,14 @@ impl Frames {
         }))
     }
 
+    /// Goes on with the series of a run resumed from a checkpoint at simulated time `time`: the
+    /// frames written by then stay, and the next one is due where the run would have written it.
+    pub fn resume(&mut self, run: &RunContext, time: f64) -> Result<(), SolverError> {
+        let written = run.resume_vtk(&self.stem, time).map_err(SolverError::Io)?;
+        self.next = written as f64 * self.every;
+        Ok(())
+    }
+
     /// Writes a frame whenever `progress` has passed the next frame position.
     pub fn write_if_due(
         &mut self,

@@ -267,7 +267,11 @@ pub mod functions {
                 (Some(path), _) if path.exists() => {
                     // A full-scale bed takes gigabytes: gone before the checkpoint's copy comes.
                     drop(bed);
-                    resumed(path, &fingerprint)?
+                    let run = resumed(path, &fingerprint)?;
+                    if let Some(f) = frames.as_mut() {
+                        f.resume(&run_ctx, run.scene.time)?;
+                    }
+                    run
                 }
                 (_, Some(path)) if path.exists() => {
                     drop(bed);
