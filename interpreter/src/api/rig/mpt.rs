@@ -260,9 +260,11 @@ pub mod functions {
             let members: Vec<&Agglomerate> = library.iter().collect();
             let mut bed = MptBed::place(p.state.scene, &members, &p.materials, p.wall, &config)?;
             // The placed bed and the settings decide the whole run: a checkpoint of another is
-            // refused. The settled bed depends on the settings of settling only.
-            let fingerprint = checkpoint::fingerprint(&(&bed.scene, &config));
-            let bed_fingerprint = checkpoint::fingerprint(&(&bed.scene, &config.bed_settings()));
+            // refused. The settled bed depends on the settings of settling only. The placed
+            // scene (gigabytes at full scale) is serialized for its hash once.
+            let placed = checkpoint::fingerprint(&bed.scene);
+            let fingerprint = checkpoint::fingerprint(&(&placed, &config));
+            let bed_fingerprint = checkpoint::fingerprint(&(&placed, &config.bed_settings()));
             let mut run = match (&saved, &bed_file) {
                 (Some(path), _) if path.exists() => {
                     // A full-scale bed takes gigabytes: gone before the checkpoint's copy comes.
