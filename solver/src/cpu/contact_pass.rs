@@ -1,4 +1,7 @@
-//! Particle–particle contact forces, one slot of the pair list at a time (physics.md §2).
+//! Particle–particle contact forces (physics.md §2), particle by particle: each particle i runs
+//! through its own slots of the pair list (the pairs (i, j) with i < j), so its data is loaded once,
+//! and sums the forces and torques on itself as it goes. The gather then adds only what i feels
+//! as the upper particle of other slots (cpu/integrate.rs).
 
 use crate::model::hertz_mindlin::{contact_velocity, hertz_mindlin, ContactInput};
 use crate::scene::{PairConstants, Scene};
@@ -6,7 +9,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize, dt: f64) {
-    let p = &scene.particles;
+    let p = &mut scene.particles;
     let bonds = &scene.bonds;
     let skip_bonded = !scene.options.bonded_contact && !bonds.is_empty();
     let attractive = scene.options.attractive_normal;
@@ -14,77 +17,97 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
     let adhesion = scene.options.adhesion_force;
     let adhesive = adhesion > 0.0 && !bonds.is_empty();
     let list = &mut scene.contacts.pairs;
-    let (ii, jj) = (&list.i, &list.j);
-    // Fixed-size chunks of slots, each a plain loop: cheap to iterate, and a chunk's work does
-    // not depend on the thread count (the results are per slot anyway). Each chunk also returns
-    // its largest overlap ratio for the health check (a max: the same for any thread count).
-    let peak = list
-        .force_on_j
-        .par_chunks_mut(CHUNK)
-        .zip(list.torque_on_i.par_chunks_mut(CHUNK))
-        .zip(list.torque_on_j.par_chunks_mut(CHUNK))
-        .zip(list.tangential.par_chunks_mut(CHUNK))
-        .zip(list.touching.par_chunks_mut(CHUNK))
+    let (offsets, jj) = (&list.offsets, &list.j);
+    let (x, v, w) = (&p.position, &p.velocity, &p.angular_velocity);
+    let (radius, mass, inertia, material) = (&p.radius, &p.mass, &p.inertia, &p.material);
+    // The slot columns cut at the particle blocks' slot boundaries, so that each block owns its
+    // slots. Blocks are fixed-size: the split does not depend on the thread count, and every
+    // result is per slot or per particle anyway.
+    let mut blocks = Vec::with_capacity(p.force.len().div_ceil(BLOCK));
+    let (mut f_j, mut t_j) = (&mut list.force_on_j[..], &mut list.torque_on_j[..]);
+    let (mut xi, mut touching) = (&mut list.tangential[..], &mut list.touching[..]);
+    for (b, (force, torque)) in p
+        .force
+        .chunks_mut(BLOCK)
+        .zip(p.torque.chunks_mut(BLOCK))
         .enumerate()
-        .map(|(chunk, ((((f_j, t_i), t_j), xi), touching))| {
-            let base = chunk * CHUNK;
+    {
+        let first = b * BLOCK;
+        let len = (offsets[first + force.len()] - offsets[first]) as usize;
+        let (f_j_b, f_j_rest) = std::mem::take(&mut f_j).split_at_mut(len);
+        let (t_j_b, t_j_rest) = std::mem::take(&mut t_j).split_at_mut(len);
+        let (xi_b, xi_rest) = std::mem::take(&mut xi).split_at_mut(len);
+        let (touching_b, touching_rest) = std::mem::take(&mut touching).split_at_mut(len);
+        (f_j, t_j, xi, touching) = (f_j_rest, t_j_rest, xi_rest, touching_rest);
+        blocks.push((first, force, torque, f_j_b, t_j_b, xi_b, touching_b));
+    }
+    // Each block also returns its largest overlap ratio for the health check (a max: the same for
+    // any thread count).
+    let peak = blocks
+        .into_par_iter()
+        .map(|(first, force, torque, f_j, t_j, xi, touching)| {
             let mut peak: f64 = 0.0;
-            let pairs = ii[base..base + f_j.len()].iter().zip(&jj[base..base + f_j.len()]);
-            for (s, (&i, &j)) in pairs.enumerate() {
-                let (i, j) = (i as usize, j as usize);
-                let d = p.position[j] - p.position[i];
-                let dist2 = d.length_squared();
-                let reach = p.radius[i] + p.radius[j];
-                if dist2 >= reach * reach || (skip_bonded && bonds.bonded(i as u32, j as u32)) {
-                    // Not touching: the history of this contact is deleted. Most candidates
-                    // stay apart for many steps, so only a contact that just opened is cleared.
-                    if touching[s] {
-                        f_j[s] = DVec3::ZERO;
-                        t_i[s] = DVec3::ZERO;
-                        t_j[s] = DVec3::ZERO;
-                        xi[s] = DVec3::ZERO;
-                        touching[s] = false;
+            let base = offsets[first] as usize;
+            for (di, (f_own, t_own)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
+                let i = first + di;
+                let (x_i, r_i) = (x[i], radius[i]);
+                let mut f = DVec3::ZERO;
+                let mut t = DVec3::ZERO;
+                let slots = offsets[i] as usize..offsets[i + 1] as usize;
+                // s: the slot within this block's columns.
+                for (s, &j) in (slots.start - base..).zip(&jj[slots]) {
+                    let j = j as usize;
+                    let d = x[j] - x_i;
+                    let dist2 = d.length_squared();
+                    let reach = r_i + radius[j];
+                    if dist2 >= reach * reach || (skip_bonded && bonds.bonded(i as u32, j as u32)) {
+                        // Not touching: the history of this contact is deleted. Most candidates
+                        // stay apart for many steps, so only a contact that just opened is cleared.
+                        if touching[s] {
+                            f_j[s] = DVec3::ZERO;
+                            t_j[s] = DVec3::ZERO;
+                            xi[s] = DVec3::ZERO;
+                            touching[s] = false;
+                        }
+                        continue;
                     }
-                    continue;
-                }
-                let dist = dist2.sqrt();
-                let n = d * (1.0 / dist);
-                let overlap = reach - dist;
-                peak = peak.max(overlap / p.radius[i].min(p.radius[j]));
-                let (arm_i, arm_j) = (p.radius[i] - 0.5 * overlap, p.radius[j] - 0.5 * overlap);
-                let c = constants[p.material[i].index() * n_mat + p.material[j].index()]
-                    .as_ref()
-                    .expect("validated: every touching material pair has constants");
-                let inp = ContactInput {
-                    n,
-                    overlap,
-                    arm_i,
-                    arm_j,
-                    v_rel: contact_velocity(
-                        p.velocity[i],
-                        p.angular_velocity[i],
-                        arm_i,
-                        p.velocity[j],
-                        p.angular_velocity[j],
-                        arm_j,
+                    let dist = dist2.sqrt();
+                    let n = d * (1.0 / dist);
+                    let overlap = reach - dist;
+                    peak = peak.max(overlap / r_i.min(radius[j]));
+                    let (arm_i, arm_j) = (r_i - 0.5 * overlap, radius[j] - 0.5 * overlap);
+                    let c = constants[material[i].index() * n_mat + material[j].index()]
+                        .as_ref()
+                        .expect("validated: every touching material pair has constants");
+                    let inp = ContactInput {
                         n,
-                    ),
-                    omega_rel: p.angular_velocity[i] - p.angular_velocity[j],
-                    r_star: p.radius[i] * p.radius[j] / reach,
-                    m_star: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
-                    inertia: [p.inertia[i], p.inertia[j]],
-                };
-                let f_ad = if adhesive && bonds.broken_bond(i as u32, j as u32) {
-                    adhesion
-                } else {
-                    0.0
-                };
-                let out = hertz_mindlin(c, &inp, xi[s], dt, attractive, f_ad);
-                f_j[s] = out.force_on_j;
-                t_i[s] = out.torque_on_i;
-                t_j[s] = out.torque_on_j;
-                xi[s] = out.tangential;
-                touching[s] = true;
+                        overlap,
+                        arm_i,
+                        arm_j,
+                        v_rel: contact_velocity(v[i], w[i], arm_i, v[j], w[j], arm_j, n),
+                        omega_rel: w[i] - w[j],
+                        r_star: r_i * radius[j] / reach,
+                        m_star: mass[i] * mass[j] / (mass[i] + mass[j]),
+                        inertia: [inertia[i], inertia[j]],
+                    };
+                    let f_ad = if adhesive && bonds.broken_bond(i as u32, j as u32) {
+                        adhesion
+                    } else {
+                        0.0
+                    };
+                    let out = hertz_mindlin(c, &inp, xi[s], dt, attractive, f_ad);
+                    f_j[s] = out.force_on_j;
+                    t_j[s] = out.torque_on_j;
+                    xi[s] = out.tangential;
+                    touching[s] = true;
+                    // In slot order, as the gather summed them before: the same bits (a slot
+                    // that does not touch carries zero).
+                    f -= out.force_on_j;
+                    t += out.torque_on_i;
+                }
+                // i's own side of its contacts; the gather adds the rest of its forces.
+                *f_own = f;
+                *t_own = t;
             }
             peak
         })
@@ -92,5 +115,5 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
     scene.contacts.peak_overlap = scene.contacts.peak_overlap.max(peak);
 }
 
-/// Slots per parallel work item.
-const CHUNK: usize = 1024;
+/// Particles per parallel work item.
+const BLOCK: usize = 256;

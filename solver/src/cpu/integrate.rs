@@ -22,12 +22,9 @@ pub fn gather_kick_drift(scene: &mut Scene, kick: f64, dt: f64) {
         .enumerate()
         .with_min_len(512)
         .for_each(|(i, ((((x, v), w), f_out), t_out))| {
-            let mut f = DVec3::ZERO;
-            let mut t = DVec3::ZERO;
-            for k in pairs.offsets[i] as usize..pairs.offsets[i + 1] as usize {
-                f -= pairs.force_on_j[k];
-                t += pairs.torque_on_i[k];
-            }
+            // The contact pass left i's own side of its pair slots here.
+            let mut f = *f_out;
+            let mut t = *t_out;
             for r in pairs.reverse_offsets[i] as usize..pairs.reverse_offsets[i + 1] as usize {
                 let k = pairs.reverse_slots[r] as usize;
                 f += pairs.force_on_j[k];

@@ -43,7 +43,9 @@ impl CpuBackend {
     pub fn advance(&self, scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
         match &self.pool {
             Some(pool) => pool.install(|| advance(scene, steps)),
-            None => advance(scene, steps),
+            // Inside the pool, the passes' parallel iterators start on a worker thread; called
+            // from outside, every one of them would be handed to the pool and waited for.
+            None => rayon::scope(|_| advance(scene, steps)),
         }
     }
 }

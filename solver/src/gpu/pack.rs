@@ -798,7 +798,6 @@ impl ListBuilder {
         let (mut pairs, mut walls) = (self.pairs, self.walls);
         let m = pairs.len();
         pairs.force_on_j = vec![DVec3::ZERO; m];
-        pairs.torque_on_i = vec![DVec3::ZERO; m];
         pairs.torque_on_j = vec![DVec3::ZERO; m];
         crate::neighbours::index_reverse(&mut pairs, particles);
         walls.torque_on_particle = vec![DVec3::ZERO; walls.len()];

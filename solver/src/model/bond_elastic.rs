@@ -18,6 +18,7 @@ pub struct BondStresses {
 }
 
 impl BondStresses {
+    #[inline(always)]
     pub fn new(loads: &BondLoads, s: &BondSection) -> Self {
         let r = 0.5 * s.diameter;
         BondStresses {
@@ -52,6 +53,7 @@ crate::parameters! {
 /// One step of an elastic bond with strengths σ_max (`tensile_strength`) and τ_max
 /// (`shear_strength`). When both criteria are met the one passed by the larger ratio is the failure;
 /// the mode is the larger of its two terms (tension or bending for σ, shear or torsion for τ).
+#[inline(always)]
 pub fn bond_elastic(tensile_strength: f64, shear_strength: f64, t: &Trial, c: &BondConstants) -> LawResult {
     let ok = LawResult::intact(t.strain, 0.0, &t.springs, c);
     let s = BondStresses::new(&ok.loads, &c.section);

@@ -64,6 +64,7 @@ pub fn return_mapping(
     }
 }
 
+#[inline(always)]
 pub fn bond_elastoplastic(limits: &PlasticLimits, t: &Trial, c: &BondConstants) -> LawResult {
     if let Some(f) = strain_failure(
         t.strain,

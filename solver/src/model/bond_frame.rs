@@ -22,6 +22,7 @@ pub struct BondSection {
 }
 
 impl BondSection {
+    #[inline(always)]
     pub fn new(diameter: f64) -> Self {
         let inertia = PI * diameter.powi(4) / 64.0;
         BondSection {
@@ -51,6 +52,7 @@ pub struct BondConstants {
 }
 
 impl BondConstants {
+    #[inline(always)]
     pub fn new(youngs: f64, shear_modulus: f64, diameter: f64, length0: f64) -> Self {
         let section = BondSection::new(diameter);
         BondConstants {
@@ -94,6 +96,7 @@ impl BondKinematics {
 /// interval is at x − vΔt/2). Each particle's material point at the bond midpoint moves with
 /// v + ω × (lever arm): +(L/2)n_b from a, −(L/2)n_b from b. A rigid motion of the pair therefore
 /// gives v_rel = 0 and ω_rel = 0.
+#[inline(always)]
 pub fn bond_kinematics(
     x_a: DVec3,
     v_a: DVec3,
@@ -132,6 +135,7 @@ pub fn rotate_onto(v: DVec3, from: DVec3, to: DVec3) -> DVec3 {
 }
 
 /// [`rotate_onto`] for two vectors at once: the rotation is set up once.
+#[inline(always)]
 pub fn rotate_pair_onto(a: DVec3, b: DVec3, from: DVec3, to: DVec3) -> (DVec3, DVec3) {
     let c = from.dot(to);
     let w = from.cross(to);
@@ -183,6 +187,7 @@ pub struct BondSprings {
 ///
 /// `dt` is the time over which the relative velocities act; it is 0 on a bond's first step, whose
 /// velocities describe motion from before the bond existed.
+#[inline(always)]
 pub fn update_springs(
     old: &BondSprings,
     axis_old: DVec3,
@@ -230,6 +235,7 @@ pub struct BondLoads {
 
 impl BondLoads {
     /// The elastic loads of a spring state: F_n = E_bA(ε − ε_p), F_t = k_t ξ_b, moments as stored.
+    #[inline(always)]
     pub fn elastic(strain: f64, plastic_strain: f64, springs: &BondSprings, c: &BondConstants) -> Self {
         BondLoads {
             f_n: c.youngs * c.section.area * (strain - plastic_strain),
@@ -284,6 +290,7 @@ pub struct LawResult {
 
 impl LawResult {
     /// A step without plasticity, cracks or failure.
+    #[inline(always)]
     pub fn intact(strain: f64, plastic_strain: f64, springs: &BondSprings, c: &BondConstants) -> Self {
         LawResult {
             loads: BondLoads::elastic(strain, plastic_strain, springs, c),
@@ -318,6 +325,7 @@ pub struct BondForces {
 /// Distributes the loads on b over both particles. The shear force acts at the midpoint, so each
 /// particle also feels the couple (L/2) n_b × F_a with F_a = −F_b the force on a: together they
 /// cancel the moment (x_b − x_a) × F_b of the force pair, and angular momentum is conserved.
+#[inline(always)]
 pub fn assemble(loads: &BondLoads, n: DVec3, length: f64) -> BondForces {
     let force_on_a = loads.f_n * n - loads.f_t;
     let couple = (0.5 * length) * n.cross(force_on_a);

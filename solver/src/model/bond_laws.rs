@@ -102,6 +102,7 @@ impl BondLaw {
     }
 
     /// The law's result for one trial state; `stream` feeds the micro-cracks.
+    #[inline(always)]
     pub fn apply(&self, stream: &CrackStream, t: &Trial, c: &BondConstants) -> LawResult {
         match self {
             BondLaw::Elastic(l) => bond_elastic(l.tensile_strength, l.shear_strength, t, c),

@@ -41,6 +41,7 @@ pub struct CrackStream {
     pub events: u32,
 }
 
+#[inline(always)]
 pub fn bond_microcracking(
     limits: &CrackLimits,
     stream: &CrackStream,

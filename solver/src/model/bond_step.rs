@@ -52,6 +52,7 @@ pub struct BondStep {
 }
 
 /// Advances bond `id` by one step of length `dt`; `seed` keys the micro-crack random numbers.
+#[inline(always)]
 pub fn bond_step(
     model: &BondModel,
     c: &BondConstants,

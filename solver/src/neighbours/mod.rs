@@ -12,6 +12,10 @@ use crate::scene::{Particles, Wall, WallShape};
 use glam::DVec3;
 use rayon::prelude::*;
 
+/// Particles per parallel task of the displacement check: a few ns each, so only large scenes
+/// split it (a split costs microseconds, every step).
+const MOVED_GRAIN: usize = 8192;
+
 /// True if the lists no longer cover every contact that can form within the next step.
 pub fn needs_rebuild(contacts: &Contacts, particles: &Particles, walls: &[Wall], skin: f64) -> bool {
     if !contacts.valid
@@ -24,6 +28,7 @@ pub fn needs_rebuild(contacts: &Contacts, particles: &Particles, walls: &[Wall],
         .position
         .par_iter()
         .zip(contacts.built_at.par_iter())
+        .with_min_len(MOVED_GRAIN)
         .map(|(x, x0)| (*x - *x0).length_squared())
         .reduce(|| 0.0, f64::max)
         .sqrt();
@@ -43,7 +48,6 @@ pub fn rebuild(contacts: &mut Contacts, particles: &Particles, walls: &[Wall], s
     // pass only clears slots marked touching.
     pairs.touching = pairs.tangential.iter().map(|xi| *xi != DVec3::ZERO).collect();
     pairs.force_on_j = vec![DVec3::ZERO; pairs.len()];
-    pairs.torque_on_i = vec![DVec3::ZERO; pairs.len()];
     pairs.torque_on_j = vec![DVec3::ZERO; pairs.len()];
     index_reverse(&mut pairs, particles.len());
     contacts.pairs = pairs;

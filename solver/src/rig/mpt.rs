@@ -311,7 +311,8 @@ impl MptBed {
         let scene = &mut self.scene;
         let saved = scene.options.local_damping;
         scene.options.local_damping = config.settle_damping;
-        let unscaled = Masses::of(scene);
+        // Kept only when scaled: at the papers' scale the copy is some 80 MB.
+        let unscaled = (config.settle_density_scale != 1.0).then(|| Masses::of(scene));
         scale_density(scene, config.settle_density_scale, config.dt_safety);
         let dt = scene.dt()?;
         let chunk = ((1.0e-4 / dt) as u64).max(1);
@@ -357,7 +358,9 @@ impl MptBed {
             }
         };
         scene.options.local_damping = saved;
-        unscaled.restore(scene);
+        if let Some(unscaled) = unscaled {
+            unscaled.restore(scene);
+        }
         self.settling = Some(settling);
         Ok(settling)
     }

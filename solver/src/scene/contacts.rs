@@ -19,9 +19,9 @@ pub struct PairList {
     /// Slots in which a particle is the upper index `j`, in CSR form.
     pub reverse_offsets: Vec<u32>,
     pub reverse_slots: Vec<u32>,
-    /// Results of the last force pass, per slot.
+    /// Results of the last force pass, per slot, for the upper particle `j` (the lower one sums
+    /// its side in the pass itself).
     pub force_on_j: Vec<DVec3>,
-    pub torque_on_i: Vec<DVec3>,
     pub torque_on_j: Vec<DVec3>,
     pub touching: Vec<bool>,
 }

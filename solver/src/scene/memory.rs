@@ -30,7 +30,6 @@ impl Scene {
             + bytes(&pairs.reverse_offsets)
             + bytes(&pairs.reverse_slots)
             + bytes(&pairs.force_on_j)
-            + bytes(&pairs.torque_on_i)
             + bytes(&pairs.torque_on_j)
             + bytes(&pairs.touching)
             + bytes(&c.built_at);
