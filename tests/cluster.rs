@@ -253,6 +253,9 @@ fn study_args<'a>(out: &'a str, sensitivity: &'a str) -> Vec<&'a str> {
         "parameters=youngs,density,breakage_strain",
         "--set",
         "batch=3",
+        // Slow enough that a batch outlasts the moment the test kills a rank in it.
+        "--set",
+        "speed=0.25",
     ]
 }
 
@@ -309,9 +312,10 @@ fn a_killed_rank_names_itself_and_the_batch_and_the_relaunch_finishes_the_study(
         assert!(start.elapsed() < Duration::from_secs(300), "no batch finished");
         std::thread::sleep(Duration::from_millis(5));
     }
-    // Rank 0 builds the next batch's agglomerates before dealing it out (about a second), then
-    // the batch runs for some three seconds: 2.5 s in, it is out.
-    std::thread::sleep(Duration::from_millis(2500));
+    // Rank 0 builds the next batch's agglomerates before dealing it out, then the batch runs for
+    // some three seconds (measured 2026-12-18): 1.5 s in, it is out. A kill that comes before the
+    // batch is dealt out is named as such (below), so erring early is safe; late is not.
+    std::thread::sleep(Duration::from_millis(1500));
     assert_eq!(
         rows(&runs),
         3,

@@ -6,35 +6,61 @@
 
 use crate::scene::Scene;
 use glam::DVec3;
+use rayon::prelude::*;
 
 struct Hasher(u64);
 
+const SEED: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// Values per parallel piece of a column. Each piece is hashed on its own and the pieces' hashes
+/// are then hashed in order, so the result does not depend on the thread count; at the papers'
+/// scale (millions of particles and bonds, hashed twice per advance) one thread took seconds.
+const PIECE: usize = 1 << 15;
+
 impl Hasher {
     fn word(&mut self, w: u64) {
-        // FNV-1a over 64-bit words with a final rotation: fast, and any changed word changes it.
+        // FNV-1a over 64-bit words with a final rotation: fast, and any changed word changes it
+        // (each step is one-to-one in the state and in the word, so a piece's hash changes too).
         self.0 = (self.0 ^ w).wrapping_mul(0x0000_0100_0000_01b3).rotate_left(29);
     }
 
+    /// The column `v`, each value given to the hasher as words by `words`.
+    fn column<T: Sync>(&mut self, v: &[T], words: impl Fn(&mut Hasher, &T) + Sync) {
+        let pieces: Vec<u64> = v
+            .par_chunks(PIECE)
+            .map(|piece| {
+                let mut h = Hasher(SEED);
+                piece.iter().for_each(|x| words(&mut h, x));
+                h.0
+            })
+            .collect();
+        self.word(v.len() as u64);
+        pieces.into_iter().for_each(|p| self.word(p));
+    }
+
     fn f64s(&mut self, v: &[f64]) {
-        v.iter().for_each(|x| self.word(x.to_bits()));
+        self.column(v, |h, x| h.word(x.to_bits()));
     }
 
     fn vecs(&mut self, v: &[DVec3]) {
-        for x in v {
-            self.word(x.x.to_bits());
-            self.word(x.y.to_bits());
-            self.word(x.z.to_bits());
-        }
+        self.column(v, |h, x| {
+            h.word(x.x.to_bits());
+            h.word(x.y.to_bits());
+            h.word(x.z.to_bits());
+        });
     }
 
     fn bools(&mut self, v: &[bool]) {
-        v.chunks(64)
-            .for_each(|c| self.word(c.iter().fold(0u64, |a, &b| (a << 1) | b as u64)));
+        let packed: Vec<u64> = v
+            .par_chunks(64)
+            .map(|c| c.iter().fold(0u64, |a, &b| (a << 1) | b as u64))
+            .collect();
+        self.column(&packed, |h, &w| h.word(w));
     }
 }
 
 pub fn fingerprint(scene: &Scene) -> u64 {
-    let mut h = Hasher(0xcbf2_9ce4_8422_2325);
+    let mut h = Hasher(SEED);
     let p = &scene.particles;
     h.word(p.len() as u64);
     h.vecs(&p.position);
@@ -43,7 +69,7 @@ pub fn fingerprint(scene: &Scene) -> u64 {
     h.f64s(&p.radius);
     h.f64s(&p.mass);
     h.f64s(&p.inertia);
-    p.material.iter().for_each(|m| h.word(m.0 as u64));
+    h.column(&p.material, |h, m| h.word(m.0 as u64));
     h.bools(&p.fixed);
     h.vecs(&p.external_force);
     h.word(scene.walls.len() as u64);
@@ -59,6 +85,6 @@ pub fn fingerprint(scene: &Scene) -> u64 {
     h.vecs(&b.torsion);
     h.vecs(&b.bending);
     h.f64s(&b.plastic_strain);
-    b.events.iter().for_each(|&e| h.word(e as u64));
+    h.column(&b.events, |h, &e| h.word(e as u64));
     h.0
 }

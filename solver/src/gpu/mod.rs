@@ -38,6 +38,7 @@ use crate::neighbours;
 use crate::scene::Scene;
 use fingerprint::fingerprint;
 use kernels::Kernels;
+use rayon::prelude::*;
 use state::DeviceState;
 
 /// Advances scenes on one GPU device. Keeps the last batch resident between advances.
@@ -132,7 +133,7 @@ impl GpuBackend {
             }
             let state = self.state.as_mut().expect("uploaded");
             state.builds_seen = control.builds;
-            state.fingerprints = scenes.iter().map(fingerprint).collect();
+            state.fingerprints = fingerprints(scenes);
             if control.paused != 0 {
                 // A chunk's new list outgrew its buffer: build the lists on the host from this
                 // step's positions (the build the device could not finish) and upload again with
@@ -168,14 +169,8 @@ impl GpuBackend {
 
     /// Makes the device hold `scenes`: keeps the resident state if nothing changed on the host.
     fn upload(&mut self, scenes: &mut [Scene]) -> Result<(), SolverError> {
-        let same = self.state.as_ref().is_some_and(|s| {
-            s.fingerprints.len() == scenes.len()
-                && s.fingerprints
-                    .iter()
-                    .zip(scenes.iter())
-                    .all(|(f, sc)| *f == fingerprint(sc))
-        });
-        if same {
+        let now = fingerprints(scenes);
+        if self.state.as_ref().is_some_and(|s| s.fingerprints == now) {
             return Ok(());
         }
         self.state = None;
@@ -199,10 +194,15 @@ impl GpuBackend {
         }
         pack::check_counts(&refs, &spans)?;
         let mut state = DeviceState::new(&self.gpu, &self.kernels, &refs, spans, &self.limits)?;
-        state.fingerprints = scenes.iter().map(fingerprint).collect();
+        state.fingerprints = fingerprints(scenes);
         self.state = Some(state);
         Ok(())
     }
+}
+
+/// The fingerprint of every scene of a batch, the scenes in parallel.
+fn fingerprints(scenes: &[Scene]) -> Vec<u64> {
+    scenes.par_iter().map(fingerprint).collect()
 }
 
 /// Prefixes a blow-up with the scene's place in the batch.
