@@ -165,7 +165,7 @@ catalogue! {
         => ["`normal`", "non-zero"] at 4;
     plot_to_an_unknown_format:
         "plot(#{ file: \"fd.gif\", curves: [curve([0.0, 1.0], [0.0, 1.0])] });", []
-        => ["fd.gif", ".png or .svg"] at 3;
+        => ["plot: `file`", "fd.gif", ".png or .svg"] at 3;
     set_value_of_the_wrong_type:
         "let count = arg(\"count\", 50);", ["--set", "count=abc"]
         => ["--set count", "string \"abc\""] at 3;
@@ -251,10 +251,10 @@ catalogue! {
         => ["sweep::run: `file`", "`outputs`", "header"] at 6;
     fuzz_plot_file_without_a_plot_extension:
         "plot(#{ file: out(\"chart\"), curves: [curve([0.0, 1.0], [0.0, 1.0])] });", []
-        => ["`file`", ".png or .svg"] at 3;
+        => ["plot: `file`", ".png or .svg"] at 3;
     fuzz_bar_plot_without_categories:
         "bar_plot(#{ file: out(\"b.svg\"), categories: [], values: [[1.0]], labels: [\"x\"] });", []
-        => ["`categories` is empty", "at least one category"] at 3;
+        => ["bar_plot: `categories` is empty", "at least one category"] at 3;
     fuzz_make_data_range_that_is_not_one:
         "import \"discrepancy\" as d;\nd::make_data(out(\"data\"), #{ youngs: [] });", []
         => ["discrepancy::make_data: `youngs` must be a range [low, high], got []"] at 4;

@@ -65,7 +65,10 @@ fn draw(ctx: &NativeCallContext, o: &OptionMap, mut spec: PlotSpec) -> ScriptRes
     spec.y_scale = o.positive_or("y_scale", 1.0)?;
     let run = RunContext::of(ctx);
     spec.file = run.write_path("plot", &spec.file.to_string_lossy())?;
-    plot(&spec).or_script()?;
+    // The drawing's errors name the key; the function goes in front, as for the option checks.
+    plot(&spec)
+        .map_err(|e| format!("{}: {e}", o.what()))
+        .or_script()?;
     run.wrote(&spec.file);
     Ok(())
 }

@@ -13,8 +13,8 @@ struct Hasher(u64);
 const SEED: u64 = 0xcbf2_9ce4_8422_2325;
 
 /// Values per parallel piece of a column. Each piece is hashed on its own and the pieces' hashes
-/// are then hashed in order, so the result does not depend on the thread count; at the papers'
-/// scale (millions of particles and bonds, hashed twice per advance) one thread took seconds.
+/// are then hashed in order, so the result does not depend on the thread count. At the papers'
+/// scale a scene has millions of particles and bonds and is hashed twice per advance.
 const PIECE: usize = 1 << 15;
 
 impl Hasher {
