@@ -38,18 +38,21 @@ fn run(dir: &Path, settings: &[&str]) -> cli::Output {
     script(dir, "bed.rhai", BED, &extra)
 }
 
+/// The curve `k` of the run's results.
+fn series(r: &Value, k: &str) -> Vec<f64> {
+    r[k].as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
+
 /// The force balance (cli::assert_forces_balance) within 10 % of the punch force wherever it
-/// carries a fifth of its peak (the test is slow, not static: inertia takes a little). The wall touches the bed and carries a share in the punch's direction; in this
-/// loose bed of four the share is small (measured 4e-5 N of 1.5 N), so the balance mostly checks
-/// the bottom plate.
+/// carries a fifth of its peak (the test is slow, not static: inertia takes a little). The wall
+/// touches the bed and carries a share in the punch's direction; in this loose bed of four the
+/// share is small (measured 4e-5 N of 1.5 N), so the balance mostly checks the bottom plate.
 fn assert_forces_balance(r: &Value) {
-    let y = |k: &str| -> Vec<f64> {
-        r[k].as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect()
-    };
+    let y = |k: &str| series(r, k);
     let (peak, wall_peak) = cli::assert_forces_balance(&y("punch"), &y("bottom"), &y("wall"), 0.2, 0.1);
     assert!(wall_peak > 0.0, "the wall carries {wall_peak} N of {peak} N");
     println!("peak punch force {peak:.3e} N, the wall's largest share {wall_peak:.3e} N");
@@ -60,13 +63,7 @@ fn assert_forces_balance(r: &Value) {
 /// the punch put in (the bed's weight adds some 1e-8 J). Measured: 1.2e-4 J of work, 1.4e-5 J
 /// dissipated by micro-cracks.
 fn assert_energies_add_up(r: &Value) {
-    let y = |k: &str| -> Vec<f64> {
-        r[k].as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect()
-    };
+    let y = |k: &str| series(r, k);
     let (strain, punch, work, cracks) = (y("strain"), y("punch"), y("work"), y("microcracks"));
     let height = r["bed_height"].as_f64().unwrap();
     let integral: f64 = (1..strain.len())
