@@ -503,6 +503,74 @@ fn small_case() {
     }
 }
 
+// How far each effect moves the mean curve, in units of the specimen scatter: what data of a design
+// could show before any is measured (docs/discrepancy.md, "What data can detect"). For each effect
+// of `effects` (all), data without noise are made into `${dir}/<effect>` (make_data) from the same
+// `seed` as data without it: the same specimens, E and ε_break; the effect at `magnitudes[effect]`
+// (make_data ranges; the strong ones of magnitudes() where missing). Per group (plate speed),
+// Δ = the mean with the effect − the mean without, against the scatter Σ of the specimens without
+// it (group_fit): q = ΔᵀΣ⁻¹Δ for one specimen. The workflow compares a mean of m held-out
+// replicates with a mean of simulated specimens; with as many of each, its z is about
+// √(q·m / (2L)) / 2, L the scatter's correlation length, so m = ⌈8·L·z² / q⌉ held-out replicates
+// per speed would reach `z`. A lower bound: E and ε_break take over part of Δ (a change of scale
+// costs little: its scatter s² is large), and a fit may miss the effect's parameters. `opts`: those
+// of make_data (its `effect` and `noise` aside; `replicates` specimens per ensemble) and `effects`,
+// `magnitudes`, `z` (2.5). Returns per effect, the largest q first: #{ effect, parameters, q (per
+// speed), q_total, change (RMS of Δ over all points [N]), length (the scatter's correlation length
+// in grid points), replicates_needed }; an effect whose data fail has `error` instead.
+fn signatures(dir, opts) {
+    expect("discrepancy::signatures", "dir", dir, "string");
+    expect("discrepancy::signatures", "opts", opts, "map");
+    let o = opts;
+    let effects = o.effects ?? effect_names();
+    let given = o.magnitudes ?? #{};
+    let z = o.z ?? 2.5;
+    for key in ["effects", "magnitudes", "z"] { o.remove(key); }
+    o.noise = 0.0;
+    let strong = magnitudes();
+    let data_with = |effect| {
+        let settings = o;
+        settings.effect = effect;
+        if effect != "none" {
+            settings.ranges = #{};
+            settings.ranges[effect] = given[effect] ?? strong[effect][2];
+        }
+        let truth = make_data(`${dir}/${effect}`, settings);
+        #{ data: read_data(`${dir}/${effect}`), parameters: truth.effect_parameters }
+    };
+    let without = data_with.call("none");
+    let problem = gf::problem(without.data, #{ points: 60 });
+    let length = gf::scatter_length(problem).max(1);
+    let out = [];
+    for effect in effects {
+        let made = ();
+        try { made = data_with.call(effect); } catch (e) { out.push(#{ effect: effect, error: `${e}` }); continue; }
+        let q = [];
+        let ss = 0.0;
+        let n = 0;
+        for g in 0..problem.groups.len() {
+            let group = problem.groups[g];
+            let sum = [];
+            sum.pad(group.grid.len(), 0.0);
+            let mine = made.data.curves.filter(|c| c.group == g);
+            for c in mine {
+                let y = c.curve.resample(group.grid).y;
+                for i in 0..y.len() { sum[i] += y[i] / mine.len().to_float(); }
+            }
+            let delta = [];
+            for i in 0..sum.len() { delta.push(sum[i] - group.mean[i]); ss += delta[i] ** 2; n += 1; }
+            q.push(gf::whitened_square(group, delta, 1.0));
+        }
+        let total = q.reduce(|t, v| t + v, 0.0);
+        out.push(#{ effect: effect, parameters: made.parameters, q: q, q_total: total,
+                    change: sqrt(ss / n.to_float()), length: length,
+                    replicates_needed: if total > 0.0 { (8.0 * length.to_float() * z * z / total).ceiling().to_int().max(1) } else { () } });
+    }
+    out.sort(|a, b| { let qa = a.q_total ?? -1.0; let qb = b.q_total ?? -1.0;
+                      if qa > qb { -1 } else if qa < qb { 1 } else { 0 } });
+    out
+}
+
 // --- The workflow: calibrate, locate, try each effect, decide, show ---
 
 // The defaults of run(). `specimens`: simulated agglomerates per group (their mean stands for the
@@ -560,11 +628,11 @@ private fn simulated(problem, o, models) {
     r.sims
 }
 
-// The objective of a fit in coordinates `spec`: each point's misfit to the fitted curves, the
-// simulations through the cache `this`.
+// The objective of a fit in coordinates `spec`: each point's misfit to the fitted curves in units of
+// their scatter (group_fit::score), the simulations through the cache `this`.
 private fn misfits(problem, o, spec, points) {
     let sims = this.simulated(problem, o, points.map(|x| gf::model_at(spec, x)));
-    sims.map(|s| gf::misfit(problem, s, "fit"))
+    sims.map(|s| gf::score(problem, s, "fit", o.specimens))
 }
 
 // Per group: the residual of the measured mean against a simulation, its noise (the standard error
@@ -611,33 +679,39 @@ private fn gap_of(problem, sim, specimens) {
        regimes: regimes }
 }
 
-// The held-out comparison of two simulations a and b: the drop of the held-out mean square from a
-// to b, and its z-score against the specimen scatter. With held-out mean h = μ + ε and simulated
-// means carrying their own specimens' error, ms_a − ms_b = mean((b − a)(2μ − a − b)) +
-// 2·mean((b − a)·ε'), and the noise term has a standard deviation of about
-// 2·√mean((b − a)²σ²)·√(L / n), for σ² = sd²·(1 / m_held + 1 / specimens) (the held-out mean's
-// scatter and the simulated one's: a model that moves its specimens, as size_spread does, or that
-// bends the curve towards its own specimens' error, must not count as better) and n / L
-// independent points (L the correlation length).
+// The held-out comparison of two simulations a and b: the drop of the held-out misfit from a to b
+// and its z-score against the scatter. Per group, with Σ the covariance of the held-out mean minus a
+// simulated mean (the scatter of both: group_fit::whitened_square with the share 1/m_held +
+// 1/specimens, so that a model that moves its own specimens, as size_spread does, or bends the curve
+// towards their error does not count as better) and the held-out mean h = μ + ε:
+// Q(h − a) − Q(h − b) = Q(b − a) + 2(b − a)ᵀΣ⁻¹ε when b is the truth, and the noise term has the
+// variance 4·Q(b − a) for independent points, about L times that for points correlated over L
+// (`length`: the scatter's correlation length, which Σ does not carry). So
+// z = drop / (2√(L·Q(b − a))): the whitened distance between the two models over the noise,
+// positive where b is nearer the held-out curves.
 private fn held_out_z(problem, a, b, length, specimens) {
+    if a.error != "" || b.error != "" { return #{ drop: 0.0, z: 0.0 }; }
     let drop = 0.0;
-    let noise = 0.0;
+    let apart = 0.0;
     let n = 0;
     for g in 0..problem.groups.len() {
         let group = problem.groups[g];
         if group.held_mean == () { continue; }
         let share = 1.0 / group.held.len().to_float() + 1.0 / specimens.to_float();
+        let ra = [];
+        let rb = [];
+        let d = [];
         for i in 0..group.grid.len() {
-            let h = group.held_mean[i];
-            drop += (h - a.curves[g][i]) ** 2 - (h - b.curves[g][i]) ** 2;
-            noise += (b.curves[g][i] - a.curves[g][i]) ** 2 * group.sd[i] ** 2 * share;
-            n += 1;
+            ra.push(group.held_mean[i] - a.curves[g][i]);
+            rb.push(group.held_mean[i] - b.curves[g][i]);
+            d.push(b.curves[g][i] - a.curves[g][i]);
         }
+        drop += gf::whitened_square(group, ra, share) - gf::whitened_square(group, rb, share);
+        apart += gf::whitened_square(group, d, share);
+        n += group.grid.len();
     }
-    if n == 0 || a.error != "" || b.error != "" { return #{ drop: 0.0, z: 0.0 }; }
-    let drop = drop / n.to_float();
-    let sd = 2.0 * sqrt(noise / n.to_float()) * sqrt(length.to_float() / n.to_float());
-    #{ drop: drop, z: if sd > 0.0 { drop / sd } else { 0.0 } }
+    if n == 0 || apart <= 0.0 { return #{ drop: 0.0, z: 0.0 }; }
+    #{ drop: drop / n.to_float(), z: drop / (2.0 * sqrt(length.to_float() * apart)) }
 }
 
 // Bayesian information criterion of a fit with k parameters on n_eff independent points.
@@ -792,31 +866,64 @@ fn run(dir, opts) {
     base.model = gf::model_at(spec0, base.x);
     base.evaluations += starts.len();
     base.sim = simulate_at.call(problem, [base.model])[0];
+    // The held-out comparison runs on unseen specimens (the seeds after the fitted ones), one
+    // batch for the base, every fit, and the base at every fit's E and ε_break. A fit chose its
+    // parameters on the fitted specimens, and the chaos of a compression makes every parameter set
+    // a new draw of their error (E changed by 0.01 % changes a curve as much as by 1 %), so a fit is
+    // also a search for a lucky set of specimens; scored on specimens it never saw, none is credited
+    // with that luck. And an effect must beat the base model at its own E and ε_break too, on those
+    // specimens: a fit that only found a better E and ε_break than the base fit did (34
+    // evaluations of a noisy objective need not reach the optimum) has an effect that did nothing.
+    // With nothing held out the decision rests on the BIC of the fitted specimens alone.
+    let held = problem.split != "none";
+    let own_bases = starts.map(|x| gf::model_at(spec0, x));
+    let on_unseen = [base.sim] + fits.map(|f| f.sim) + fits.map(|f| base.sim);
+    if held {
+        let unseen = o;
+        unseen.seed = o.seed + o.specimens;
+        let unseen_problem = problem;
+        unseen_problem.tag = "unseen specimens ";
+        on_unseen = cache.simulated(unseen_problem, unseen,
+                                    [base.model] + fits.map(|f| f.model) + own_bases);
+    }
+    base.held_sim = on_unseen[0];
+    for k in 0..fits.len() {
+        fits[k].held_sim = on_unseen[1 + k];
+        fits[k].own_base_sim = on_unseen[1 + fits.len() + k];
+    }
 
     // 2. Where it disagrees (against the final base).
     let where = located(problem, base.sim);
-    let length = gf::correlation_length(gf::residuals(problem, base.sim, "fit"));
+    // Points per independent one: from the replicates' scatter, or with none, from the residual.
+    let length = gf::scatter_length(problem);
+    if length == 0 { length = gf::correlation_length(gf::residuals(problem, base.sim, "fit")); }
     let n_fit = 0;
     for g in problem.groups { if g.fit_mean != () { n_fit += g.grid.len(); } }
     let n_eff = (n_fit.to_float() / length.to_float()).max(2.0);
-    let held = problem.split != "none";
-    let score = |f| #{ fit: gf::misfit(problem, f.sim, "fit"),
-                       held_out: if held { gf::misfit(problem, f.sim, "held") } else { () },
-                       bic: bic(gf::misfit(problem, f.sim, "fit"), f.k, n_eff) };
+    let score = |f| {
+        let fit = gf::score(problem, f.sim, "fit", o.specimens);
+        #{ fit: gf::misfit(problem, f.sim, "fit"), fit_score: fit,
+           held_out: if held { gf::misfit(problem, f.held_sim, "held") } else { () },
+           held_out_score: if held { gf::score(problem, f.held_sim, "held", o.specimens) } else { () },
+           bic: bic(fit, f.k, n_eff) }
+    };
     let base_score = score.call(base);
 
     // 3, scored: held out and by the information criterion.
     let tried = [];
     for f in fits {
         let s = score.call(f);
-        let z = held_out_z(problem, base.sim, f.sim, length, o.specimens);
+        let against_base = held_out_z(problem, base.held_sim, f.held_sim, length, o.specimens);
+        let against_own = held_out_z(problem, f.own_base_sim, f.held_sim, length, o.specimens);
+        let z = if against_own.z < against_base.z { against_own } else { against_base };
         let qualifies = if held { z.z >= o.z && s.bic < base_score.bic }
                         else { base_score.bic - s.bic >= o.bic };
-        tried.push(#{ effect: f.effect, fit: f, score: s, z: z.z, drop: z.drop, qualifies: qualifies });
-        print(`discrepancy: ${f.effect}: fit ${s.fit} N, held out ${s.held_out} N (z ${z.z}), BIC ${s.bic - base_score.bic} against the base`);
+        tried.push(#{ effect: f.effect, fit: f, score: s, z: z.z, drop: z.drop, qualifies: qualifies,
+                      z_parts: [against_base.z, against_own.z] });
+        print(`discrepancy: ${f.effect}: fit ${s.fit} N, held out ${s.held_out} N (score ${s.held_out_score}, z ${z.z}), BIC ${s.bic - base_score.bic} against the base`);
     }
-    // Best first: by held-out misfit, or by BIC where nothing is held out.
-    let key = |t| if held { t.score.held_out } else { t.score.bic };
+    // Best first: by held-out score, or by BIC where nothing is held out.
+    let key = |t| if held { t.score.held_out_score } else { t.score.bic };
     tried.sort(|a, b| { let ka = key.call(a); let kb = key.call(b);
                         if ka < kb { -1 } else if ka > kb { 1 } else { 0 } });
 
@@ -833,7 +940,7 @@ fn run(dir, opts) {
         extended = best.fit;
         if candidates.len() > 1 {
             let second = candidates[1];
-            let alike = if held { held_out_z(problem, second.fit.sim, best.fit.sim, length, o.specimens).z < o.z }
+            let alike = if held { held_out_z(problem, second.fit.held_sim, best.fit.held_sim, length, o.specimens).z < o.z }
                         else { second.score.bic - best.score.bic < 2.0 };
             if alike {
                 ambiguous_with = [second.effect];
@@ -844,9 +951,12 @@ fn run(dir, opts) {
     progress("4/5 decide", 1, 1);
     let undetected = ();
     if named == "none" && tried.len() > 0 && held {
-        // The effect that came closest, and how many held-out replicates would make its improvement
-        // significant: z grows with the square root of the replicates.
+        // The effect that came closest to significance (the largest z, not the lowest held-out
+        // score: an effect can score well and still not beat the base), and how many held-out
+        // replicates would make its improvement significant: z grows with the square root of the
+        // replicates.
         let near = tried[0];
+        for t in tried { if t.z > near.z { near = t; } }
         let m_held = 0;
         for g in problem.groups { m_held += g.held.len(); }
         undetected = #{ closest: near.effect, z: near.z,
@@ -856,20 +966,27 @@ fn run(dir, opts) {
     // 5. Show.
     let describe = |f| #{ parameters: f.model.parameters, effects: f.model.effects,
                           evaluations: f.evaluations };
-    let ranking = tried.map(|t| #{ effect: t.effect, held_out: t.score.held_out, held_out_z: t.z,
-                                   fit: t.score.fit, bic: t.score.bic,
+    let ranking = tried.map(|t| #{ effect: t.effect, held_out: t.score.held_out,
+                                   held_out_score: t.score.held_out_score, held_out_z: t.z,
+                                   held_out_z_against: #{ base: t.z_parts[0], own_base: t.z_parts[1] },
+                                   fit: t.score.fit, fit_score: t.score.fit_score, bic: t.score.bic,
                                    delta_bic: t.score.bic - base_score.bic, qualifies: t.qualifies,
                                    parameters: t.fit.model.effects[t.effect],
                                    base_parameters: t.fit.model.parameters,
                                    evaluations: t.fit.evaluations });
     let b = describe.call(base);
-    b.objective = base_score.fit;
+    b.objective = base_score.fit_score;
+    b.fit = base_score.fit;
     b.held_out = base_score.held_out;
+    b.held_out_score = base_score.held_out_score;
     b.bic = base_score.bic;
     let e = describe.call(extended);
     e.effect = named;
-    e.objective = gf::misfit(problem, extended.sim, "fit");
-    e.held_out = if held { gf::misfit(problem, extended.sim, "held") } else { () };
+    let extended_score = score.call(extended);
+    e.objective = extended_score.fit_score;
+    e.fit = extended_score.fit;
+    e.held_out = extended_score.held_out;
+    e.held_out_score = extended_score.held_out_score;
     let result = #{
         named: named, ranking: ranking, ambiguous_with: ambiguous_with,
         separating_measurement: separating_measurement, base: b, extended: e,
@@ -966,11 +1083,13 @@ private fn write_report(folder, problem, r, base, extended) {
     }
     text.push("");
     text.push("## Effects tried (best first)");
-    text.push("| effect | held out [N] | z | fit [N] | ΔBIC | qualifies | parameters |");
-    text.push("|---|---|---|---|---|---|---|");
-    text.push(`| (base) | ${number(r.base.held_out ?? ())} | | ${number(r.base.objective)} | 0 | | |`);
+    text.push("Scores are misfits in units of the scatter (1: as far as the scatter of the means alone).");
+    text.push("");
+    text.push("| effect | held out [N] | held-out score | z | fit [N] | fit score | ΔBIC | qualifies | parameters |");
+    text.push("|---|---|---|---|---|---|---|---|---|");
+    text.push(`| (base) | ${number(r.base.held_out ?? ())} | ${number(r.base.held_out_score ?? ())} | | ${number(r.base.fit)} | ${number(r.base.objective)} | 0 | | |`);
     for t in r.ranking {
-        text.push(`| ${t.effect} | ${number(t.held_out ?? ())} | ${number(t.held_out_z)} | ${number(t.fit)} | ${number(t.delta_bic)} | ${t.qualifies} | ${t.parameters} |`);
+        text.push(`| ${t.effect} | ${number(t.held_out ?? ())} | ${number(t.held_out_score ?? ())} | ${number(t.held_out_z)} | ${number(t.fit)} | ${number(t.fit_score)} | ${number(t.delta_bic)} | ${t.qualifies} | ${t.parameters} |`);
     }
     text.push("");
     text.push(`Cost: ${r.cost.simulations} simulations (${r.cost.specimens} specimens per group and model), ${number(r.cost.seconds)} s.`);

@@ -105,7 +105,7 @@ fn problem(data, o) {
         groups.push(#{ rig: #{ diameter: first.diameter, primary_diameter: first.primary_diameter,
                                speed: first.speed, max_displacement: x_end },
                        grid: grid, ys: ys, mean: mean, sd: sd, m: m, files: curves.map(|c| c.file),
-                       fit: all, held: [] });
+                       scatter: specimen_scatter(ys, mean, sd), fit: all, held: [] });
     }
     let split = "none";
     if groups.some(|g| g.m >= 2) {
@@ -131,6 +131,99 @@ fn problem(data, o) {
         groups[g].held_mean = if group.held.len() > 0 { mean_of(group.ys, group.held) } else { () };
     }
     #{ groups: groups, split: split }
+}
+
+// --- Specimen scatter ---
+
+// How one measured specimen scatters about its group's mean curve μ, as the replicates show it. A
+// specimen is stiffer or softer throughout (its packing's luck: a scale factor a of ±5–30 % in the
+// small case, much the largest part of the scatter), and beyond that its shape differs point by
+// point. With y_k ≈ a_k·μ + e_k, one specimen's curve has the covariance Σ = diag(v) + s²·μμᵀ:
+// `scale` s², the variance of a_k; `shape` v, the variance of e_k at each point, averaged over five
+// neighbouring points and floored at 1 % of its mean (every specimen reads zero at first contact,
+// where v alone would weigh without bound); `length`, the correlation length of e_k / √v along the
+// curve in grid points (group_fit::correlation_length), since neighbouring points are not
+// independent and Σ does not say so. A lone curve: s² = 0, v its own noise (`sd`), `length` 0
+// (unknown).
+//
+// Why diagonal: a first-order autoregressive correlation of e_k (C_ij = ρ^|i−j|, an exact
+// tridiagonal inverse) was tried and dropped. Its inverse weighs the rough part of a difference by
+// (1 + ρ²)/(1 − ρ²), about 10 at the ρ ≈ 0.9 the small case shows, and the rough part is what the
+// specimen scatter lacks and the simulations have: chaos between two runs and measurement noise.
+// rolling's 0.09 N change of the mean curve (discrepancy::signatures) came out 2.6 times as
+// significant as in the diagonal form. The diagonal form with `length` is conservative instead:
+// it counts the scale direction's noise L times.
+private fn specimen_scatter(ys, mean, sd) {
+    let n = mean.len();
+    let m = ys.len();
+    let lone = #{ scale: 0.0, shape: sd.map(|v| v * v), length: 0 };
+    if m < 2 { return lone; }
+    // (Not `mm`: a closure would see the unit, not the local.)
+    let norm = 0.0;
+    for v in mean { norm += v * v; }
+    let scales = ys.map(|y| {
+        let p = 0.0;
+        for i in 0..n { p += y[i] * mean[i]; }
+        if norm > 0.0 { p / norm } else { 1.0 }
+    });
+    let scale = 0.0;
+    for a in scales { scale += (a - 1.0) ** 2 / (m - 1).to_float(); }
+    // Each specimen's scale is fitted: one degree of freedom fewer.
+    let dof = (m - 2).max(1).to_float();
+    let e = [];
+    for k in 0..m {
+        let part = [];
+        for i in 0..n { part.push(ys[k][i] - scales[k] * mean[i]); }
+        e.push(part);
+    }
+    let raw = [];
+    for i in 0..n {
+        let ss = 0.0;
+        for k in 0..m { ss += e[k][i] * e[k][i]; }
+        raw.push(ss / dof);
+    }
+    let average = raw.reduce(|t, v| t + v, 0.0) / n.to_float();
+    if average == 0.0 { return lone; }
+    let shape = [];
+    for i in 0..n {
+        let from = (i - 2).max(0);
+        let to = (i + 3).min(n);
+        let s = 0.0;
+        for j in from..to { s += raw[j]; }
+        shape.push((s / (to - from).to_float()).max(0.01 * average));
+    }
+    let whitened = e.map(|part| {
+        let w = [];
+        for i in 0..n { w.push(part[i] / sqrt(shape[i])); }
+        w
+    });
+    #{ scale: scale, shape: shape, length: correlation_length(whitened) }
+}
+
+// rᵀ Σ⁻¹ r / share for a residual `r` on a group's grid, Σ the covariance of one specimen (see
+// specimen_scatter) and `share` the variance of the compared quantity in units of one specimen's
+// (1/m for a mean of m; the sum of both shares for a difference of two means). The inverse of
+// diag(v) + s²·μμᵀ by the Sherman–Morrison formula.
+fn whitened_square(group, r, share) {
+    let sc = group.scatter;
+    let q = 0.0;
+    let p = 0.0;
+    let u = 0.0;
+    for i in 0..r.len() {
+        let v = sc.shape[i];
+        q += r[i] * r[i] / v;
+        p += r[i] * group.mean[i] / v;
+        u += group.mean[i] * group.mean[i] / v;
+    }
+    (q - sc.scale * p * p / (1.0 + sc.scale * u)) / share
+}
+
+// The correlation length of the specimen scatter over a problem's groups with replicates (their
+// mean, rounded, at least 1); 0 where no group has replicates.
+fn scatter_length(problem) {
+    let lengths = problem.groups.filter(|g| g.scatter.length > 0).map(|g| g.scatter.length);
+    if lengths.len() == 0 { return 0; }
+    (lengths.reduce(|t, v| t + v, 0).to_float() / lengths.len().to_float()).round().to_int().max(1)
 }
 
 // --- Models as optimiser coordinates ---
@@ -335,6 +428,33 @@ fn misfit(problem, sim, set) {
         }
     }
     if count == 0 { () } else { sqrt(ss / count.to_float()) }
+}
+
+// A simulation's misfit to the measured mean of `set` ("fit", "held" or "all") in units of their
+// scatter: √(Σ rᵀΣ⁻¹r / n) over every group with curves in that set, Σ the scatter of the measured
+// mean and of the simulated mean of `specimens` (see whitened_square): a residual along the
+// specimens' scale, which E takes over anyway, weighs as little as its scatter says, and the start
+// of the curve, where the specimens agree, as much. failed_misfit() for a failed simulation, ()
+// where the set is empty.
+fn score(problem, sim, set, specimens) {
+    expect("group_fit::score", "problem", problem, "map with groups");
+    expect("group_fit::score", "sim", sim, "map with curves, error");
+    expect("group_fit::score", "set", set, "string");
+    expect("group_fit::score", "specimens", specimens, "integer");
+    if sim.error != "" { return failed_misfit(); }
+    let q = 0.0;
+    let count = 0;
+    for g in 0..problem.groups.len() {
+        let group = problem.groups[g];
+        let y = set_mean(group, set);
+        if y == () { continue; }
+        let m = if set == "fit" { group.fit.len() } else if set == "held" { group.held.len() } else { group.m };
+        let r = [];
+        for i in 0..y.len() { r.push(y[i] - sim.curves[g][i]); }
+        q += whitened_square(group, r, 1.0 / m.to_float() + 1.0 / specimens.to_float());
+        count += y.len();
+    }
+    if count == 0 { () } else { sqrt(q.max(0.0) / count.to_float()) }
 }
 
 // The points and residuals of `set` against a simulation, group after group.

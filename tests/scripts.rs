@@ -65,6 +65,12 @@ fn small_settings(name: &str) -> Option<&'static [&'static str]> {
             "scan=1",
             "effect_evaluations=5",
         ]),
+        "effect_signatures.rhai" => Some(&[
+            "diameter=0.8",
+            "max_displacement=0.03",
+            "replicates=2",
+            "speeds=1.0",
+        ]),
         "sensitivity.rhai" => Some(&[
             "diameter=0.8",
             "max_displacement=0.05",
@@ -218,6 +224,24 @@ fn make_hidden_data_script_keeps_the_truth_outside_the_data() {
         serde_json::from_str(&std::fs::read_to_string(out.join("truth.json")).unwrap()).unwrap();
     assert_eq!(truth["effect"], "plasticity");
     assert_eq!(truth["agglomerate_seeds"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn effect_signatures_script_writes_a_row_per_effect() {
+    let dir = scratch("effect-signatures");
+    let run = run_small("effect_signatures.rhai", &dir);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let text = std::fs::read_to_string(dir.join("out/signatures.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "effect,parameters,q_per_speed,q,change_N,replicates_needed,error"
+    );
+    let mut effects: Vec<&str> = lines.map(|l| l.split(',').next().unwrap()).collect();
+    effects.sort();
+    let mut library = EFFECT_NAMES.to_vec();
+    library.sort();
+    assert_eq!(effects, library, "{text}");
 }
 
 #[test]

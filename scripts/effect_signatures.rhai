@@ -1,0 +1,57 @@
+// What data of a design could detect, before any is measured: for each effect of the effect
+// library, how far it moves the mean single-particle curve in units of the specimen scatter, and
+// how many held-out replicates per plate speed the discrepancy workflow would need to name it
+// (discrepancy::signatures, docs/discrepancy.md "What data can detect"). The design is that of
+// discrepancy::small_case() unless set.
+//
+//   dembpm script scripts/effect_signatures.rhai --out OUT [--set level=2 --set replicates=8]
+//
+// Writes OUT/signatures.csv (effect, parameters, q per speed and in all, RMS change [N], replicates
+// needed) and the data it made under OUT/data/<effect>/.
+//
+// Knobs: level (0 weak, 1, 2 strong: discrepancy::magnitudes()), replicates (specimens per
+// ensemble: 8), seed (1), youngs [MPa] (600), breakage_strain (0.005), speeds (m/s, comma
+// separated), diameter, primary_diameter, max_displacement [mm], z (2.5).
+
+import "discrepancy" as d;
+
+let small = d::small_case().data;
+let level = arg("level", 2);
+if type_of(level) != "i64" || level < 0 || level > 2 {
+    throw `effect_signatures: level = ${level}: 0 (weak), 1 or 2 (strong)`;
+}
+let magnitudes = #{};
+for e in effect_names() { magnitudes[e] = d::magnitudes()[e][level]; }
+let youngs = arg("youngs", 600.0) * MPa;
+let breakage_strain = arg("breakage_strain", 0.005);
+let speeds = `${arg("speeds", "")}`;
+let rows = d::signatures(out("data"), #{
+    seed: arg("seed", 1), replicates: arg("replicates", 8),
+    speeds: if speeds == "" { small.speeds } else { speeds.split(",").map(|v| parse_float(v)) },
+    youngs: [youngs, youngs], breakage_strain: [breakage_strain, breakage_strain],
+    diameter: arg("diameter", small.diameter / mm) * mm,
+    primary_diameter: arg("primary_diameter", small.primary_diameter / mm) * mm,
+    max_displacement: arg("max_displacement", small.max_displacement / mm) * mm,
+    sample_spacing: small.sample_spacing, magnitudes: magnitudes, z: arg("z", 2.5)
+});
+let table = [];
+for r in rows {
+    if "error" in r {
+        print(`${r.effect}: no signature: ${r.error}`);
+        // CSV cells hold no commas, quotes or line breaks.
+        let error = r.error;
+        for c in [",", "\"", "\n"] { error.replace(c, ";"); }
+        table.push([r.effect, "", "", "", "", "", error]);
+        continue;
+    }
+    print(`${r.effect} ${r.parameters}: q ${r.q_total} (${r.q}), RMS change ${r.change} N, held-out replicates needed per speed ${r.replicates_needed}`);
+    // Space-separated, for the same reason.
+    let parameters = [];
+    for k in r.parameters.keys() { parameters.push(`${k}=${r.parameters[k]}`); }
+    let q = [];
+    for v in r.q { q.push(`${v}`); }
+    table.push([r.effect, parameters.reduce(|a, v| if a == "" { v } else { a + " " + v }, ""),
+                q.reduce(|a, v| if a == "" { v } else { a + " " + v }, ""), r.q_total, r.change,
+                r.replicates_needed ?? "", ""]);
+}
+write_csv(out("signatures.csv"), ["effect", "parameters", "q_per_speed", "q", "change_N", "replicates_needed", "error"], table);
