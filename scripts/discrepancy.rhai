@@ -19,9 +19,9 @@
 // breakage_strain_min, breakage_strain_max, sample_spacing [µm], dt_safety, stop_fraction, z, bic,
 // fresh.
 //
-// Cost: (base_evaluations + effects × effect_evaluations + 1 + 2 × effects) × groups × specimens
-// simulations (the last on unseen specimens, for the held-out test), about 1100 with the defaults
-// for two groups: some 3 minutes on two cores for 0.8 mm agglomerates and
+// Cost: (base_evaluations + effects × effect_evaluations + 2 × (1 + 2 × effects)) × groups ×
+// specimens simulations (the last on twice as many unseen specimens, for the held-out test), about
+// 1200 with the defaults for two groups: some 3 minutes on two cores for 0.8 mm agglomerates and
 // 0.15 mm of travel, a few hours at the papers' 2.28 mm.
 
 import "discrepancy" as d;

@@ -866,23 +866,28 @@ fn run(dir, opts) {
     base.model = gf::model_at(spec0, base.x);
     base.evaluations += starts.len();
     base.sim = simulate_at.call(problem, [base.model])[0];
-    // The held-out comparison runs on unseen specimens (the seeds after the fitted ones), one
-    // batch for the base, every fit, and the base at every fit's E and ε_break. A fit chose its
+    // The held-out comparison runs on unseen specimens, twice as many as were fitted (the seeds
+    // after the fitted ones), one batch for the base, every fit, and the base at every fit's E and
+    // ε_break. A fit chose its
     // parameters on the fitted specimens, and the chaos of a compression makes every parameter set
     // a new draw of their error (E changed by 0.01 % changes a curve as much as by 1 %), so a fit is
     // also a search for a lucky set of specimens; scored on specimens it never saw, none is credited
-    // with that luck. And an effect must beat the base model at its own E and ε_break too, on those
-    // specimens: a fit that only found a better E and ε_break than the base fit did (34
+    // with that luck; and twice as many make an unlucky set rarer, since every effect is compared
+    // with the same base simulation (a tenth more simulations). And an effect must beat the base model at its own E and ε_break too, on those
+    // specimens: a fit that only found a better E and ε_break than the base fit did (a few dozen
     // evaluations of a noisy objective need not reach the optimum) has an effect that did nothing.
-    // With nothing held out the decision rests on the BIC of the fitted specimens alone.
+    // With nothing held out the decision rests on the BIC of the fitted specimens alone, and the
+    // fitted simulations stand in below.
     let held = problem.split != "none";
     let own_bases = starts.map(|x| gf::model_at(spec0, x));
     let on_unseen = [base.sim] + fits.map(|f| f.sim) + fits.map(|f| base.sim);
+    let unseen = o;
     if held {
-        let unseen = o;
         unseen.seed = o.seed + o.specimens;
+        unseen.specimens = 2 * o.specimens;
         let unseen_problem = problem;
-        unseen_problem.tag = "unseen specimens ";
+        // Tagged with the seeds: the cache keys its entries by tag and model alone.
+        unseen_problem.tag = `unseen specimens ${unseen.seed}+${unseen.specimens} `;
         on_unseen = cache.simulated(unseen_problem, unseen,
                                     [base.model] + fits.map(|f| f.model) + own_bases);
     }
@@ -904,7 +909,7 @@ fn run(dir, opts) {
         let fit = gf::score(problem, f.sim, "fit", o.specimens);
         #{ fit: gf::misfit(problem, f.sim, "fit"), fit_score: fit,
            held_out: if held { gf::misfit(problem, f.held_sim, "held") } else { () },
-           held_out_score: if held { gf::score(problem, f.held_sim, "held", o.specimens) } else { () },
+           held_out_score: if held { gf::score(problem, f.held_sim, "held", unseen.specimens) } else { () },
            bic: bic(fit, f.k, n_eff) }
     };
     let base_score = score.call(base);
@@ -913,8 +918,8 @@ fn run(dir, opts) {
     let tried = [];
     for f in fits {
         let s = score.call(f);
-        let against_base = held_out_z(problem, base.held_sim, f.held_sim, length, o.specimens);
-        let against_own = held_out_z(problem, f.own_base_sim, f.held_sim, length, o.specimens);
+        let against_base = held_out_z(problem, base.held_sim, f.held_sim, length, unseen.specimens);
+        let against_own = held_out_z(problem, f.own_base_sim, f.held_sim, length, unseen.specimens);
         let z = if against_own.z < against_base.z { against_own } else { against_base };
         let qualifies = if held { z.z >= o.z && s.bic < base_score.bic }
                         else { base_score.bic - s.bic >= o.bic };
@@ -940,7 +945,7 @@ fn run(dir, opts) {
         extended = best.fit;
         if candidates.len() > 1 {
             let second = candidates[1];
-            let alike = if held { held_out_z(problem, second.fit.held_sim, best.fit.held_sim, length, o.specimens).z < o.z }
+            let alike = if held { held_out_z(problem, second.fit.held_sim, best.fit.held_sim, length, unseen.specimens).z < o.z }
                         else { second.score.bic - best.score.bic < 2.0 };
             if alike {
                 ambiguous_with = [second.effect];

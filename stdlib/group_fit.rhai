@@ -156,7 +156,9 @@ fn problem(data, o) {
 private fn specimen_scatter(ys, mean, sd) {
     let n = mean.len();
     let m = ys.len();
-    let lone = #{ scale: 0.0, shape: sd.map(|v| v * v), length: 0 };
+    // A noise-free curve (or identical replicates) has no scatter at all: floored, so that a
+    // misfit is vast rather than NaN.
+    let lone = #{ scale: 0.0, shape: sd.map(|v| (v * v).max(1.0e-30)), length: 0 };
     if m < 2 { return lone; }
     // (Not `mm`: a closure would see the unit, not the local.)
     let norm = 0.0;
@@ -205,7 +207,17 @@ private fn specimen_scatter(ys, mean, sd) {
 // (1/m for a mean of m; the sum of both shares for a difference of two means). The inverse of
 // diag(v) + s²·μμᵀ by the Sherman–Morrison formula.
 fn whitened_square(group, r, share) {
+    expect("group_fit::whitened_square", "group", group, "map with mean, scatter");
+    expect("group_fit::whitened_square", "group.mean", group.mean, "array of numbers");
+    expect("group_fit::whitened_square", "group.scatter", group.scatter, "map with scale, shape");
+    expect("group_fit::whitened_square", "group.scatter.shape", group.scatter.shape, "array of numbers");
+    expect("group_fit::whitened_square", "r", r, "array of numbers");
+    expect("group_fit::whitened_square", "share", share, "number");
     let sc = group.scatter;
+    if r.len() != group.mean.len() || sc.shape.len() != group.mean.len() {
+        throw `group_fit::whitened_square: ``r`` has ${r.len()} values, ``group.mean`` ${group.mean.len()} and ``group.scatter.shape`` ${sc.shape.len()}: one per grid point each`;
+    }
+    if !(share > 0.0) { throw `group_fit::whitened_square: ``share`` = ${share}: needs a variance share > 0`; }
     let q = 0.0;
     let p = 0.0;
     let u = 0.0;
@@ -221,6 +233,8 @@ fn whitened_square(group, r, share) {
 // The correlation length of the specimen scatter over a problem's groups with replicates (their
 // mean, rounded, at least 1); 0 where no group has replicates.
 fn scatter_length(problem) {
+    expect("group_fit::scatter_length", "problem", problem, "map with groups");
+    expect("group_fit::scatter_length", "problem.groups", problem.groups, "array of maps with scatter");
     let lengths = problem.groups.filter(|g| g.scatter.length > 0).map(|g| g.scatter.length);
     if lengths.len() == 0 { return 0; }
     (lengths.reduce(|t, v| t + v, 0).to_float() / lengths.len().to_float()).round().to_int().max(1)
