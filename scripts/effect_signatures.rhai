@@ -34,24 +34,22 @@ let rows = d::signatures(out("data"), #{
     max_displacement: arg("max_displacement", small.max_displacement / mm) * mm,
     sample_spacing: small.sample_spacing, magnitudes: magnitudes, z: arg("z", 2.5)
 });
+// CSV cells hold no commas: lists are joined with spaces.
+let joined = |parts| parts.reduce(|a, v| if a == "" { `${v}` } else { a + " " + `${v}` }, "");
 let table = [];
 for r in rows {
     if "error" in r {
         print(`${r.effect}: no signature: ${r.error}`);
-        // CSV cells hold no commas, quotes or line breaks.
+        // Nor quotes or line breaks.
         let error = r.error;
         for c in [",", "\"", "\n"] { error.replace(c, ";"); }
         table.push([r.effect, "", "", "", "", "", error]);
         continue;
     }
     print(`${r.effect} ${r.parameters}: q ${r.q_total} (${r.q}), RMS change ${r.change} N, held-out replicates needed per speed ${r.replicates_needed}`);
-    // Space-separated, for the same reason.
     let parameters = [];
     for k in r.parameters.keys() { parameters.push(`${k}=${r.parameters[k]}`); }
-    let q = [];
-    for v in r.q { q.push(`${v}`); }
-    table.push([r.effect, parameters.reduce(|a, v| if a == "" { v } else { a + " " + v }, ""),
-                q.reduce(|a, v| if a == "" { v } else { a + " " + v }, ""), r.q_total, r.change,
+    table.push([r.effect, joined.call(parameters), joined.call(r.q), r.q_total, r.change,
                 r.replicates_needed ?? "", ""]);
 }
 write_csv(out("signatures.csv"), ["effect", "parameters", "q_per_speed", "q", "change_N", "replicates_needed", "error"], table);
