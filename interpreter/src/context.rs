@@ -262,8 +262,14 @@ fn absolute(p: &Path) -> PathBuf {
 /// One file of the manifest's `files`: its path, whether the run read or wrote it, and the SHA-256
 /// of its content at the end of the run (`()` for a file that is gone).
 fn file_entry(role: &str, path: &Path) -> serde_json::Value {
-    let sha256 = std::fs::read(path)
-        .ok()
-        .map(|bytes| format!("{:x}", Sha256::digest(bytes)));
-    serde_json::json!({ "path": path.display().to_string(), "role": role, "sha256": sha256 })
+    serde_json::json!({ "path": path.display().to_string(), "role": role, "sha256": sha256_of(path) })
+}
+
+/// The file's SHA-256, read in pieces: a papers'-scale bed or checkpoint is gigabytes, which a
+/// whole read would hold in memory at once. None if it cannot be read.
+fn sha256_of(path: &Path) -> Option<String> {
+    let mut file = std::fs::File::open(path).ok()?;
+    let mut hasher = Sha256::new();
+    std::io::copy(&mut file, &mut hasher).ok()?;
+    Some(format!("{:x}", hasher.finalize()))
 }

@@ -162,11 +162,13 @@ fn library_geometry(
         .into_iter()
         .enumerate()
         .map(|(k, m)| {
-            let m = match cv {
-                Some(cv) => m
+            let m = match (k, cv) {
+                // The rig's preparation made member 0 with the spread already: `first` is it.
+                (0, _) => first.clone(),
+                (_, Some(cv)) => m
                     .with_size_cv(cv)
                     .map_err(|e| script_error(format!("mpt: `agglomerate`[{k}]: {}", bare_message(&e))))?,
-                None => m,
+                (_, None) => m,
             };
             if m.assignment()? != want {
                 return Err(script_error(format!(
