@@ -2,7 +2,7 @@
 
 use crate::cpu::CpuBackend;
 use crate::error::SolverError;
-use crate::gpu::{AdapterPreference, GpuBackend};
+use crate::gpu::{AdapterPreference, AdvanceTimes, GpuBackend};
 use crate::scene::Scene;
 use rayon::prelude::*;
 
@@ -19,6 +19,11 @@ pub trait Backend {
     fn advance_batch(&mut self, scenes: &mut [Scene], steps: u64) -> Result<(), SolverError>;
     /// Bytes this backend holds on a device (0 for the CPU).
     fn device_bytes(&self) -> u64;
+    /// Where the time of the last advance went, for a backend that splits it between a device
+    /// and the host.
+    fn last_times(&self) -> Option<AdvanceTimes> {
+        None
+    }
 }
 
 impl Backend for CpuBackend {
@@ -68,6 +73,10 @@ impl Backend for GpuBackend {
 
     fn device_bytes(&self) -> u64 {
         GpuBackend::device_bytes(self)
+    }
+
+    fn last_times(&self) -> Option<AdvanceTimes> {
+        Some(GpuBackend::last_times(self))
     }
 }
 

@@ -153,12 +153,20 @@ pub fn run(args: &BenchArgs, model: PaperModel) -> Result<Vec<Figures>, String> 
         backend.advance(&mut scene, warm).map_err(err)?;
         let first_s = t0.elapsed().as_secs_f64();
         let mut walls = Vec::new();
+        let mut phases = Vec::new();
         for _ in 0..args.repeats.max(1) {
             let t = Instant::now();
             backend.advance(&mut scene, timed).map_err(err)?;
             walls.push(t.elapsed().as_secs_f64());
+            phases.extend(backend.last_times());
         }
         let (med, min, max) = summary(walls);
+        // The timed advance with the median host share: its split between device and host.
+        phases.sort_by(|a, b| (a.host() / a.device).total_cmp(&(b.host() / b.device)));
+        let split = phases.get(phases.len() / 2).map(|t| {
+            serde_json::json!({"host_s": t.host(), "device_s": t.device, "host_share_of_device": t.host() / t.device,
+                               "phases_s": t})
+        });
         // An advance of twice the steps separates the cost of a step from that of an advance
         // (on a GPU: the upload check and the read-back of the whole state).
         let t = Instant::now();
@@ -187,6 +195,7 @@ pub fn run(args: &BenchArgs, model: PaperModel) -> Result<Vec<Figures>, String> 
                 "s_per_step": med / timed as f64,
                 "s_per_step_marginal": marginal,
                 "s_per_advance_overhead": (med - marginal * timed as f64).max(0.0),
+                "advance_split": split,
                 "warm_steps": warm,
                 "warm_s": first_s,
                 "setup_s": library_s + place_s,

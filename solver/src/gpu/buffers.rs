@@ -169,24 +169,26 @@ impl Buffers {
         count: usize,
     ) -> Result<Vec<T>, SolverError> {
         let elem = std::mem::size_of::<T>();
-        let mut out: Vec<T> = Vec::with_capacity(count);
+        let mut out: Vec<T> = vec![T::zeroed(); count];
         let buffer = self.buffer(name);
-        let total = (count * elem) as u64;
-        let mut done = 0u64;
-        // Whole elements per piece, so each piece casts on its own.
-        let piece_max = (STAGING / elem as u64).max(1) * elem as u64;
-        while done < total {
-            let len = (total - done).min(piece_max);
-            let bytes = read_bytes(gpu, buffer, (first * elem) as u64 + done, len)?;
-            out.extend_from_slice(&bytemuck::pod_collect_to_vec::<u8, T>(&bytes));
-            done += len;
+        let base = (first * elem) as u64;
+        // The staging buffer's bytes go straight into `out`: one copy on the host.
+        let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut out);
+        for (k, piece) in bytes.chunks_mut(STAGING as usize).enumerate() {
+            read_bytes(gpu, buffer, base + k as u64 * STAGING, piece)?;
         }
         Ok(out)
     }
 }
 
-/// `len` bytes of `buffer` from `offset`, through one staging buffer.
-fn read_bytes(gpu: &GpuDevice, buffer: &wgpu::Buffer, offset: u64, len: u64) -> Result<Vec<u8>, SolverError> {
+/// `into.len()` bytes of `buffer` from `offset` into `into`, through one staging buffer.
+fn read_bytes(
+    gpu: &GpuDevice,
+    buffer: &wgpu::Buffer,
+    offset: u64,
+    into: &mut [u8],
+) -> Result<(), SolverError> {
+    let len = into.len() as u64;
     // Copies move multiples of four bytes from four-byte offsets.
     let start = offset - offset % 4;
     let end = (offset + len).next_multiple_of(4);
@@ -212,8 +214,8 @@ fn read_bytes(gpu: &GpuDevice, buffer: &wgpu::Buffer, offset: u64, len: u64) -> 
         .get_mapped_range()
         .map_err(|e| SolverError::Gpu(format!("read-back cannot be mapped: {e}")))?;
     let skip = (offset - start) as usize;
-    let out = view[skip..skip + len as usize].to_vec();
+    into.copy_from_slice(&view[skip..skip + into.len()]);
     drop(view);
     staging.unmap();
-    Ok(out)
+    Ok(())
 }

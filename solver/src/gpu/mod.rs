@@ -40,6 +40,39 @@ use fingerprint::fingerprint;
 use kernels::Kernels;
 use rayon::prelude::*;
 use state::DeviceState;
+use std::time::Instant;
+
+/// Where the time of the last advance went [s]. `device` runs from recording the steps to the
+/// moment the device reports them done; everything else is the host's share between steps.
+#[derive(Copy, Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct AdvanceTimes {
+    pub device: f64,
+    /// Building and filling the device state when the host changed the scenes.
+    pub upload: f64,
+    /// Copying the state back from the device.
+    pub read: f64,
+    /// Turning it into the host's f64 columns and lists.
+    pub convert: f64,
+    /// The fingerprints that tell whether the host changed the scenes.
+    pub fingerprint: f64,
+    /// The host's health check of the state read back.
+    pub check: f64,
+}
+
+impl AdvanceTimes {
+    /// The host's share: everything but the device's.
+    pub fn host(&self) -> f64 {
+        self.upload + self.read + self.convert + self.fingerprint + self.check
+    }
+}
+
+/// Adds the seconds `f` takes to `total`.
+fn timed<T>(total: &mut f64, f: impl FnOnce() -> T) -> T {
+    let start = Instant::now();
+    let out = f();
+    *total += start.elapsed().as_secs_f64();
+    out
+}
 
 /// Advances scenes on one GPU device. Keeps the last batch resident between advances.
 pub struct GpuBackend {
@@ -48,6 +81,7 @@ pub struct GpuBackend {
     state: Option<DeviceState>,
     /// What the chunk plan may use: the adapter's limits, or less (`cap_binding`).
     limits: pack::Limits,
+    times: AdvanceTimes,
 }
 
 impl GpuBackend {
@@ -61,7 +95,13 @@ impl GpuBackend {
             kernels,
             state: None,
             limits,
+            times: AdvanceTimes::default(),
         })
+    }
+
+    /// Where the time of the last advance went.
+    pub fn last_times(&self) -> AdvanceTimes {
+        self.times
     }
 
     /// Plans chunks as if one binding held at most `bytes`, so that a small scene is cut into
@@ -95,11 +135,13 @@ impl GpuBackend {
         let domains: Vec<_> = scenes.iter_mut().map(health::fixed_domain).collect();
         let mut halted = vec![false; scenes.len()];
         let mut left = vec![steps; scenes.len()];
+        self.times = AdvanceTimes::default();
         while steps > 0 && left.iter().zip(&halted).any(|(&l, &h)| l > 0 && !h) {
             self.upload(scenes)?;
+            let mut t = self.times;
             let state = self.state.as_ref().expect("uploaded");
             let refs: Vec<&Scene> = scenes.iter().collect();
-            state.send_settings(&self.gpu, &refs, &halted);
+            timed(&mut t.upload, || state.send_settings(&self.gpu, &refs, &halted));
             let todo = left
                 .iter()
                 .zip(&halted)
@@ -107,14 +149,17 @@ impl GpuBackend {
                 .map(|(&l, _)| l)
                 .max()
                 .unwrap_or(0);
-            state.run(&self.gpu, todo)?;
+            // Reading the progress waits for the steps to finish.
             let state::Progress {
                 control,
                 status,
                 trouble,
                 chunk_slots,
-            } = state.read_progress(&self.gpu)?;
-            state.write_back(&self.gpu, scenes, &halted, &chunk_slots)?;
+            } = timed(&mut t.device, || {
+                state.run(&self.gpu, todo)?;
+                state.read_progress(&self.gpu)
+            })?;
+            state.write_back(&self.gpu, scenes, &halted, &chunk_slots, &mut t)?;
             // A build renews the lists of every scene of the batch.
             let builds = (control.builds - state.builds_seen) as u64;
             for (k, scene) in scenes.iter_mut().enumerate() {
@@ -133,7 +178,8 @@ impl GpuBackend {
             }
             let state = self.state.as_mut().expect("uploaded");
             state.builds_seen = control.builds;
-            state.fingerprints = fingerprints(scenes);
+            state.fingerprints = timed(&mut t.fingerprint, || fingerprints(scenes));
+            self.times = t;
             if control.paused != 0 {
                 // A chunk's new list outgrew its buffer: build the lists on the host from this
                 // step's positions (the build the device could not finish) and upload again with
@@ -145,8 +191,15 @@ impl GpuBackend {
             }
         }
         let many = scenes.len() > 1;
-        for (k, scene) in scenes.iter_mut().enumerate() {
-            if let Err(e) = health::check(scene, &domains[k]) {
+        let start = Instant::now();
+        let checked: Vec<_> = scenes
+            .iter()
+            .zip(&domains)
+            .map(|(s, d)| health::check(s, d))
+            .collect();
+        self.times.check += start.elapsed().as_secs_f64();
+        for (k, (scene, checked)) in scenes.iter_mut().zip(checked).enumerate() {
+            if let Err(e) = checked {
                 return Err(name_scene(e, k, many));
             }
             scene.contacts.peak_overlap = 0.0;
@@ -169,10 +222,11 @@ impl GpuBackend {
 
     /// Makes the device hold `scenes`: keeps the resident state if nothing changed on the host.
     fn upload(&mut self, scenes: &mut [Scene]) -> Result<(), SolverError> {
-        let now = fingerprints(scenes);
+        let now = timed(&mut self.times.fingerprint, || fingerprints(scenes));
         if self.state.as_ref().is_some_and(|s| s.fingerprints == now) {
             return Ok(());
         }
+        let start = Instant::now();
         self.state = None;
         for scene in scenes.iter_mut() {
             let n = scene.particles.len();
@@ -194,7 +248,8 @@ impl GpuBackend {
         }
         pack::check_counts(&refs, &spans)?;
         let mut state = DeviceState::new(&self.gpu, &self.kernels, &refs, spans, &self.limits)?;
-        state.fingerprints = fingerprints(scenes);
+        self.times.upload += start.elapsed().as_secs_f64();
+        state.fingerprints = timed(&mut self.times.fingerprint, || fingerprints(scenes));
         self.state = Some(state);
         Ok(())
     }
@@ -310,22 +365,51 @@ mod tests {
         s
     }
 
-    /// The chunked path (several slot buffers, bond windows, bond runs, wall blocks per chunk)
-    /// computes what one chunk does: the same particles, bit for bit.
-    #[test]
-    fn chunks_change_nothing_but_the_order_of_wall_sums() {
-        let gpu = |cap: Option<u64>| match GpuBackend::new(AdapterPreference::Any) {
-            Ok(mut g) => {
-                if let Some(bytes) = cap {
-                    g.cap_binding(bytes);
-                }
-                Some(g)
-            }
+    /// A GPU backend, or None (the test is skipped) where there is no adapter, unless
+    /// DEMBPM_REQUIRE_GPU=1 asks for the GPU tests to be real.
+    fn gpu_or_skip() -> Option<GpuBackend> {
+        match GpuBackend::new(AdapterPreference::Any) {
+            Ok(g) => Some(g),
             Err(e) if std::env::var("DEMBPM_REQUIRE_GPU").is_ok_and(|v| v == "1") => panic!("no GPU: {e}"),
             Err(e) => {
                 println!("skipped, no GPU ({e})");
                 None
             }
+        }
+    }
+
+    /// The split of an advance covers its time once: device and host phases add up to nearly
+    /// the whole advance and never to more.
+    #[test]
+    fn advance_times_account_for_the_advance() {
+        let Some(mut gpu) = gpu_or_skip() else {
+            return;
+        };
+        let mut scene = bonded_block();
+        let mut split = |scene: &mut Scene| {
+            let start = Instant::now();
+            gpu.advance(scene, 200).unwrap();
+            (start.elapsed().as_secs_f64(), gpu.last_times())
+        };
+        for _ in 0..2 {
+            let (wall, t) = split(&mut scene);
+            let total = t.device + t.host();
+            println!("{t:?} of {wall} s");
+            assert!(total <= wall && total >= 0.8 * wall, "{total} s of {wall} s");
+            assert!(t.read > 0.0 && t.convert > 0.0 && t.fingerprint > 0.0);
+        }
+    }
+
+    /// The chunked path (several slot buffers, bond windows, bond runs, wall blocks per chunk)
+    /// computes what one chunk does: the same particles, bit for bit.
+    #[test]
+    fn chunks_change_nothing_but_the_order_of_wall_sums() {
+        let gpu = |cap: Option<u64>| {
+            let mut g = gpu_or_skip()?;
+            if let Some(bytes) = cap {
+                g.cap_binding(bytes);
+            }
+            Some(g)
         };
         let (Some(mut one), Some(mut many)) = (gpu(None), gpu(Some(32 << 10))) else {
             return;

@@ -18,9 +18,11 @@ use super::pack::{
 };
 use super::scan::ScanPlan;
 use super::shader::{NONE, SCAN_BLOCK};
+use super::{timed, AdvanceTimes};
 use crate::error::SolverError;
 use crate::scene::Scene;
 use std::mem::size_of;
+use std::time::Instant;
 
 /// Steps recorded into one command buffer before it is submitted.
 const STEPS_PER_SUBMIT: u64 = 64;
@@ -435,48 +437,65 @@ impl DeviceState {
 
     /// Writes the device state into the host scenes, except those marked in `skip`: particles,
     /// walls, contact lists in the CPU's format, and bonds with this advance's breaks logged.
-    /// `live` holds each chunk's slot count.
+    /// `live` holds each chunk's slot count. `times` gains the seconds spent reading and
+    /// converting.
     pub fn write_back(
         &self,
         gpu: &GpuDevice,
         scenes: &mut [Scene],
         skip: &[bool],
         live: &[u32],
+        times: &mut AdvanceTimes,
     ) -> Result<(), SolverError> {
         let b = &self.buffers;
         let n = self.particles;
-        let pos: Vec<Position> = b.read(gpu, "pos", 0, n)?;
-        let vel: Vec<[f32; 3]> = b.read(gpu, "vel", 0, n)?;
-        let omega: Vec<[f32; 3]> = b.read(gpu, "omega", 0, n)?;
-        let force: Vec<[f32; 3]> = b.read(gpu, "force", 0, n)?;
-        let torque: Vec<[f32; 3]> = b.read(gpu, "torque", 0, n)?;
-        let built: Vec<[f32; 3]> = b.read(gpu, "built", 0, n)?;
-        let peak: Vec<f32> = b.read(gpu, "peak_overlap", 0, n)?;
-        let walls: Vec<Wall> = b.read(gpu, "walls", 0, totals(&self.spans).walls)?;
-        for (k, (scene, span)) in scenes.iter_mut().zip(&self.spans).enumerate() {
-            if skip[k] {
-                continue;
+        let v3 = |name: &str| b.read::<[f32; 3]>(gpu, name, 0, n);
+        let (pos, peak, walls, [vel, omega, force, torque, built]) =
+            timed(&mut times.read, || -> Result<_, SolverError> {
+                Ok((
+                    b.read::<Position>(gpu, "pos", 0, n)?,
+                    b.read::<f32>(gpu, "peak_overlap", 0, n)?,
+                    b.read::<Wall>(gpu, "walls", 0, totals(&self.spans).walls)?,
+                    [
+                        v3("vel")?,
+                        v3("omega")?,
+                        v3("force")?,
+                        v3("torque")?,
+                        v3("built")?,
+                    ],
+                ))
+            })?;
+        timed(&mut times.convert, || {
+            for (k, (scene, span)) in scenes.iter_mut().zip(&self.spans).enumerate() {
+                if skip[k] {
+                    continue;
+                }
+                let r = span.particle_base..span.particle_base + span.particles;
+                let d = DeviceParticles {
+                    pos: &pos[r.clone()],
+                    vel: &vel[r.clone()],
+                    omega: &omega[r.clone()],
+                    force: &force[r.clone()],
+                    torque: &torque[r.clone()],
+                    built: &built[r.clone()],
+                    peak_overlap: &peak[r],
+                };
+                unpack_particles(scene, span, &d);
+                unpack_walls(scene, span, &walls[span.wall_base..span.wall_base + span.walls]);
             }
-            let r = span.particle_base..span.particle_base + span.particles;
-            let d = DeviceParticles {
-                pos: &pos[r.clone()],
-                vel: &vel[r.clone()],
-                omega: &omega[r.clone()],
-                force: &force[r.clone()],
-                torque: &torque[r.clone()],
-                built: &built[r.clone()],
-                peak_overlap: &peak[r],
-            };
-            unpack_particles(scene, span, &d);
-            unpack_walls(scene, span, &walls[span.wall_base..span.wall_base + span.walls]);
-        }
+        });
         drop((pos, vel, omega, force, torque, built, peak));
 
-        let offsets: Vec<u32> = b.read(gpu, "offsets", 0, n + self.plan.chunks.len())?;
+        let offsets: Vec<u32> = timed(&mut times.read, || {
+            b.read(gpu, "offsets", 0, n + self.plan.chunks.len())
+        })?;
         let mut lists: Vec<ListBuilder> = self.spans.iter().map(|s| ListBuilder::new(s.particles)).collect();
         let mut scene_of = 0;
         for (c, ch) in self.plan.chunks.iter().enumerate() {
-            let slots: Vec<[u32; 4]> = b.read(gpu, &slot_buffer(c), 0, live[c] as usize)?;
+            let slots: Vec<[u32; 4]> = timed(&mut times.read, || {
+                b.read(gpu, &slot_buffer(c), 0, live[c] as usize)
+            })?;
+            let start = Instant::now();
             for local in 0..ch.count as usize {
                 let g = ch.first as usize + local;
                 while g >= self.spans[scene_of].particle_base + self.spans[scene_of].particles {
@@ -493,15 +512,18 @@ impl DeviceState {
                     &slots[offsets[at] as usize..offsets[at + 1] as usize],
                 );
             }
+            times.convert += start.elapsed().as_secs_f64();
         }
-        for (k, (scene, list)) in scenes.iter_mut().zip(lists).enumerate() {
-            if skip[k] {
-                continue;
+        timed(&mut times.convert, || {
+            for (k, (scene, list)) in scenes.iter_mut().zip(lists).enumerate() {
+                if skip[k] {
+                    continue;
+                }
+                let c = &mut scene.contacts;
+                (c.pairs, c.walls) = list.finish(self.spans[k].particles);
+                c.valid = true;
             }
-            let c = &mut scene.contacts;
-            (c.pairs, c.walls) = list.finish(self.spans[k].particles);
-            c.valid = true;
-        }
+        });
 
         let mut breaks: Vec<Vec<_>> = vec![Vec::new(); scenes.len()];
         for (k, (scene, span)) in scenes.iter_mut().zip(&self.spans).enumerate() {
@@ -511,20 +533,33 @@ impl DeviceState {
             for first in (0..span.bonds).step_by(BOND_BATCH) {
                 let local = first..(first + BOND_BATCH).min(span.bonds);
                 let (g, len) = (span.bond_base + first, local.len());
+                let (bonds, history, out, released) =
+                    timed(&mut times.read, || -> Result<_, SolverError> {
+                        Ok((
+                            b.read(gpu, "bonds", g, len)?,
+                            b.read(gpu, "bond_history", g, len)?,
+                            b.read(gpu, "bond_out", g, len)?,
+                            b.read(gpu, "bond_released", g, len)?,
+                        ))
+                    })?;
                 let d = DeviceBonds {
-                    bonds: &b.read(gpu, "bonds", g, len)?,
-                    history: &b.read(gpu, "bond_history", g, len)?,
-                    out: &b.read(gpu, "bond_out", g, len)?,
-                    released: &b.read(gpu, "bond_released", g, len)?,
+                    bonds: &bonds,
+                    history: &history,
+                    out: &out,
+                    released: &released,
                 };
-                unpack_bonds(scene, span, local, &d, &mut breaks[k]);
+                timed(&mut times.convert, || {
+                    unpack_bonds(scene, span, local, &d, &mut breaks[k])
+                });
             }
         }
-        for (k, (scene, list)) in scenes.iter_mut().zip(breaks).enumerate() {
-            if !skip[k] {
-                log_breaks(scene, list);
+        timed(&mut times.convert, || {
+            for (k, (scene, list)) in scenes.iter_mut().zip(breaks).enumerate() {
+                if !skip[k] {
+                    log_breaks(scene, list);
+                }
             }
-        }
+        });
         Ok(())
     }
 
