@@ -1,17 +1,21 @@
 // What data of a design could detect, before any is measured: for each effect of the effect
 // library, how far it moves the mean single-particle curve in units of the specimen scatter, and
-// how many held-out replicates per plate speed the discrepancy workflow would need to name it
-// (discrepancy::signatures, docs/discrepancy.md "What data can detect"). The design is that of
-// discrepancy::small_case() unless set.
+// how many held-out replicates per plate speed the discrepancy workflow would need to name it, at the
+// true E and ε_break and after the base model is refitted to the effect's curves (what a base fit
+// cannot take over; discrepancy::signatures, docs/discrepancy.md "What data can detect"). The
+// design is that of discrepancy::small_case() unless set.
 //
 //   dembpm script scripts/effect_signatures.rhai --out OUT [--set level=2 --set replicates=8]
 //
 // Writes OUT/signatures.csv (effect, parameters, q per speed and in all, RMS change [N], replicates
-// needed) and the data it made under OUT/data/<effect>/.
+// needed; the same after the refit, with the refitted E and ε_break; q_floor, what chaos alone
+// gives, the same for every row) and the data it made under
+// OUT/data/<effect>/ (with the refit's log, refit.json, from which a rerun resumes).
 //
 // Knobs: level (0 weak, 1, 2 strong: discrepancy::magnitudes()), replicates (specimens per
 // ensemble: 8), seed (1), youngs [MPa] (600), breakage_strain (0.005), speeds (m/s, comma
-// separated), diameter, primary_diameter, max_displacement [mm], z (2.5).
+// separated), diameter, primary_diameter, max_displacement [mm], z (2.5), refit_evaluations (20; 0:
+// no refit).
 
 import "discrepancy" as d;
 
@@ -32,7 +36,8 @@ let rows = d::signatures(out("data"), #{
     diameter: arg("diameter", small.diameter / mm) * mm,
     primary_diameter: arg("primary_diameter", small.primary_diameter / mm) * mm,
     max_displacement: arg("max_displacement", small.max_displacement / mm) * mm,
-    sample_spacing: small.sample_spacing, magnitudes: magnitudes, z: arg("z", 2.5)
+    sample_spacing: small.sample_spacing, magnitudes: magnitudes, z: arg("z", 2.5),
+    refit_evaluations: arg("refit_evaluations", 20)
 });
 // CSV cells hold no commas: lists are joined with spaces.
 let joined = |parts| parts.reduce(|a, v| if a == "" { `${v}` } else { a + " " + `${v}` }, "");
@@ -43,13 +48,21 @@ for r in rows {
         // Nor quotes or line breaks.
         let error = r.error;
         for c in [",", "\"", "\n"] { error.replace(c, ";"); }
-        table.push([r.effect, "", "", "", "", "", error]);
+        table.push([r.effect, "", "", "", "", "", "", "", "", "", "", "", error]);
         continue;
     }
-    print(`${r.effect} ${r.parameters}: q ${r.q_total} (${r.q}), RMS change ${r.change} N, held-out replicates needed per speed ${r.replicates_needed}`);
+    let refit = r.refit ?? #{};
+    let after = if "q_refit" in r {
+        `; after the refit (E ${refit.youngs / MPa} MPa, ε_break ${refit.breakage_strain}) q ${r.q_refit_total}, replicates needed ${r.replicates_needed_refit} (chaos alone: q ${r.q_floor_total})`
+    } else { "" };
+    print(`${r.effect} ${r.parameters}: q ${r.q_total} (${r.q}), RMS change ${r.change} N, held-out replicates needed per speed ${r.replicates_needed}${after}`);
     let parameters = [];
     for k in r.parameters.keys() { parameters.push(`${k}=${r.parameters[k]}`); }
+    let youngs_mpa = if "youngs" in refit { refit.youngs / MPa } else { "" };
     table.push([r.effect, joined.call(parameters), joined.call(r.q), r.q_total, r.change,
-                r.replicates_needed ?? "", ""]);
+                r.replicates_needed ?? "", joined.call(r.q_refit ?? []), r.q_refit_total ?? "",
+                youngs_mpa, refit.breakage_strain ?? "", r.replicates_needed_refit ?? "", r.q_floor_total ?? "", ""]);
 }
-write_csv(out("signatures.csv"), ["effect", "parameters", "q_per_speed", "q", "change_N", "replicates_needed", "error"], table);
+write_csv(out("signatures.csv"), ["effect", "parameters", "q_per_speed", "q", "change_N", "replicates_needed",
+                                  "q_refit_per_speed", "q_refit", "youngs_refit_MPa", "breakage_strain_refit",
+                                  "replicates_needed_refit", "q_floor", "error"], table);

@@ -169,6 +169,30 @@ private fn in_mm(length) {
 // not be the run's output folder, whose manifest records the script's arguments. Returns the truth
 // (keep it elsewhere): `#{ effect, effect_parameters, youngs, breakage_strain, agglomerate_seeds
 // (one per file), files, speeds, replicates, noise, seed }`.
+// The single-particle runs of make_data's design `o` (its checked options) at the base parameters
+// `p` with `effects`: one per plate speed and replicate, speed by speed, each replicate on its own
+// agglomerate seed (the same for any `p` and `effects`). Returns #{ runs, seeds }.
+private fn design_runs(o, p, effects) {
+    let rig = lf::rig();
+    for key in ["diameter", "primary_diameter", "max_displacement", "sample_spacing", "dt_safety", "stop_fraction"] {
+        rig[key] = o[key];
+    }
+    rig.effects = effects;
+    let runs = [];
+    let seeds = [];
+    for s in 0..o.speeds.len() {
+        for k in 0..o.replicates {
+            let seed = 1 + (uniform(o.seed, 1, runs.len(), 0, 0) * 2147483646.0).floor().to_int();
+            let r = rig;
+            r.speed = o.speeds[s].to_float();
+            r.seed = seed;
+            runs.push(lf::spt_options(p, r));
+            seeds.push(seed);
+        }
+    }
+    #{ runs: runs, seeds: seeds }
+}
+
 fn make_data(dir, opts) {
     expect("discrepancy::make_data", "dir", dir, "string");
     let o = checked_options(opts);
@@ -182,27 +206,11 @@ fn make_data(dir, opts) {
     if o.effect != "none" {
         effects[o.effect] = hidden;
     }
-    let p = #{ youngs: youngs, breakage_strain: breakage_strain };
-    let rig = lf::rig();
-    for key in ["diameter", "primary_diameter", "max_displacement", "sample_spacing", "dt_safety", "stop_fraction"] {
-        rig[key] = o[key];
-    }
-    rig.effects = effects;
-    let runs = [];
+    let design = design_runs(o, #{ youngs: youngs, breakage_strain: breakage_strain }, effects);
+    let runs = design.runs;
+    let seeds = design.seeds;
     let files = [];
-    let seeds = [];
-    for s in 0..o.speeds.len() {
-        for k in 0..o.replicates {
-            let n = runs.len();
-            let seed = 1 + (uniform(o.seed, 1, n, 0, 0) * 2147483646.0).floor().to_int();
-            let r = rig;
-            r.speed = o.speeds[s].to_float();
-            r.seed = seed;
-            runs.push(lf::spt_options(p, r));
-            files.push(`spt_${n + 1}.csv`);
-            seeds.push(seed);
-        }
-    }
+    for n in 0..runs.len() { files.push(`spt_${n + 1}.csv`); }
     let results = rigs::spt_batch(runs);
     create_dir(dir);
     let index = [];
@@ -512,12 +520,26 @@ fn small_case() {
 // it (group_fit): q = ΔᵀΣ⁻¹Δ for one specimen. The workflow compares a mean of m held-out
 // replicates with a mean of simulated specimens; with as many of each, its z is about
 // √(q·m / (2L)) / 2, L the scatter's correlation length, so m = ⌈8·L·z² / q⌉ held-out replicates
-// per speed would reach `z`. A lower bound: E and ε_break take over part of Δ (a change of scale
-// costs little: its scatter s² is large), and a fit may miss the effect's parameters. `opts`: those
-// of make_data (its `effect` and `noise` aside; `replicates` specimens per ensemble) and `effects`,
-// `magnitudes`, `z` (2.5). Returns per effect, the largest q first: #{ effect, parameters, q (per
-// speed), q_total, change (RMS of Δ over all points [N]), length (the scatter's correlation length
-// in grid points), replicates_needed }; an effect whose data fail has `error` instead.
+// per speed would reach `z`.
+//
+// At the true E and ε_break that count is a lower bound: the workflow's base fit moves them to take
+// over what of Δ it can. So the base model (no effect, the same specimens) is refitted to the
+// effect's means by Nelder–Mead over ln E and ε_break within the workflow's bounds, from the truth,
+// in `refit_evaluations` (20; 0: none) evaluations, logged to `${dir}/<effect>/refit.json` so that
+// a rerun resumes: `q_refit` is what is left, the signature a base fit cannot remove, and
+// `replicates_needed_refit` the count from it. The objective of that fit is rough: an agglomerate
+// under compression is chaotic, and `q_floor` is what chaos alone gives, the base at E·(1 + 10⁻⁴)
+// against the base on the same specimens; a q_refit near it is no signature at all. The refitted
+// base shares the effect data's specimens, which real data never do, so even that count is
+// optimistic by the luck of a fitted specimen set (docs/discrepancy.md, Limits).
+//
+// `opts`: those of make_data (its `effect` and `noise` aside; `replicates` specimens per ensemble)
+// and `effects`, `magnitudes`, `z` (2.5), `refit_evaluations`. Returns per effect, the largest
+// q_refit (or q without a refit) first: #{ effect, parameters, q (per speed), q_total, change (RMS
+// of Δ over all points [N]), length (the scatter's correlation length in grid points),
+// replicates_needed, and with a refit q_refit (per speed), q_refit_total, refit #{ youngs,
+// breakage_strain, evaluations }, replicates_needed_refit, q_floor (per speed), q_floor_total };
+// an effect whose data fail has `error` instead.
 fn signatures(dir, opts) {
     expect("discrepancy::signatures", "dir", dir, "string");
     expect("discrepancy::signatures", "opts", opts, "map");
@@ -525,7 +547,11 @@ fn signatures(dir, opts) {
     let effects = o.effects ?? effect_names();
     let given = o.magnitudes ?? #{};
     let z = o.z ?? 2.5;
-    for key in ["effects", "magnitudes", "z"] { o.remove(key); }
+    let refits = o.refit_evaluations ?? 20;
+    if type_of(refits) != "i64" || refits < 0 {
+        throw `discrepancy::signatures: ``refit_evaluations`` = ${refits}: needs a whole number >= 0 (0: no refit)`;
+    }
+    for key in ["effects", "magnitudes", "z", "refit_evaluations"] { o.remove(key); }
     o.noise = 0.0;
     let strong = magnitudes();
     let data_with = |effect| {
@@ -536,39 +562,135 @@ fn signatures(dir, opts) {
             settings.ranges[effect] = given[effect] ?? strong[effect][2];
         }
         let truth = make_data(`${dir}/${effect}`, settings);
-        #{ data: read_data(`${dir}/${effect}`), parameters: truth.effect_parameters }
+        #{ data: read_data(`${dir}/${effect}`), truth: truth }
     };
     let without = data_with.call("none");
     let problem = gf::problem(without.data, #{ points: 60 });
     let length = gf::scatter_length(problem).max(1);
+    let needed = |q| if q > 0.0 { (8.0 * length.to_float() * z * z / q).ceiling().to_int().max(1) } else { () };
+    let design = o;
+    design.effect = "none";
+    design = checked_options(design);
+    // What chaos alone gives after a fit: the base at E·(1 + 10⁻⁴) on the same specimens against the
+    // base (docs/discrepancy.md, Limits: a change this small moves a specimen's curve as much as a
+    // large one).
+    let floor = ();
+    if refits > 0 {
+        let x = [without.truth.youngs.ln() + 1.0e-4, without.truth.breakage_strain];
+        let nudged = base_means(problem, design, [x])[0];
+        if type_of(nudged) != "map" { floor = q_per_group(problem, nudged, problem.groups.map(|g| g.mean)); }
+    }
     let out = [];
     for effect in effects {
         let made = ();
         try { made = data_with.call(effect); } catch (e) { out.push(#{ effect: effect, error: `${e}` }); continue; }
-        let q = [];
+        let means = [];
+        for g in 0..problem.groups.len() {
+            let mine = made.data.curves.filter(|c| c.group == g);
+            means.push(mean_on(problem.groups[g].grid, mine.map(|c| c.curve)));
+        }
+        let q = q_per_group(problem, means, problem.groups.map(|g| g.mean));
+        let total = q.reduce(|t, v| t + v, 0.0);
         let ss = 0.0;
         let n = 0;
-        for g in 0..problem.groups.len() {
-            let group = problem.groups[g];
-            let sum = [];
-            sum.pad(group.grid.len(), 0.0);
-            let mine = made.data.curves.filter(|c| c.group == g);
-            for c in mine {
-                let y = c.curve.resample(group.grid).y;
-                for i in 0..y.len() { sum[i] += y[i] / mine.len().to_float(); }
-            }
-            let delta = [];
-            for i in 0..sum.len() { delta.push(sum[i] - group.mean[i]); ss += delta[i] ** 2; n += 1; }
-            q.push(gf::whitened_square(group, delta, 1.0));
+        for g in 0..means.len() {
+            for i in 0..means[g].len() { ss += (means[g][i] - problem.groups[g].mean[i]) ** 2; n += 1; }
         }
-        let total = q.reduce(|t, v| t + v, 0.0);
-        out.push(#{ effect: effect, parameters: made.parameters, q: q, q_total: total,
-                    change: sqrt(ss / n.to_float()), length: length,
-                    replicates_needed: if total > 0.0 { (8.0 * length.to_float() * z * z / total).ceiling().to_int().max(1) } else { () } });
+        let row = #{ effect: effect, parameters: made.truth.effect_parameters, q: q, q_total: total,
+                     change: sqrt(ss / n.to_float()), length: length,
+                     replicates_needed: needed.call(total) };
+        if refits > 0 {
+            let x0 = [made.truth.youngs.ln(), made.truth.breakage_strain];
+            let r = refit_base(problem, design, means, x0, q, refits, `${dir}/${effect}/refit.json`);
+            row.q_refit = r.q;
+            row.q_refit_total = r.q.reduce(|t, v| t + v, 0.0);
+            row.refit = #{ youngs: r.x[0].exp(), breakage_strain: r.x[1], evaluations: r.evaluations };
+            row.replicates_needed_refit = needed.call(row.q_refit_total);
+            row.q_floor = floor;
+            row.q_floor_total = if floor == () { () } else { floor.reduce(|t, v| t + v, 0.0) };
+        }
+        out.push(row);
     }
-    out.sort(|a, b| { let qa = a.q_total ?? -1.0; let qb = b.q_total ?? -1.0;
+    let key = |r| r.q_refit_total ?? r.q_total ?? -1.0;
+    out.sort(|a, b| { let qa = key.call(a); let qb = key.call(b);
                       if qa > qb { -1 } else if qa < qb { 1 } else { 0 } });
     out
+}
+
+// The mean of `curves` on `grid`.
+private fn mean_on(grid, curves) {
+    let sum = [];
+    sum.pad(grid.len(), 0.0);
+    for c in curves {
+        let y = c.resample(grid).y;
+        for i in 0..y.len() { sum[i] += y[i] / curves.len().to_float(); }
+    }
+    sum
+}
+
+// Per group, q = ΔᵀΣ⁻¹Δ of Δ = means[g] − base[g] in the scatter of one specimen of the group.
+private fn q_per_group(problem, means, base) {
+    let q = [];
+    for g in 0..problem.groups.len() {
+        let d = [];
+        for i in 0..means[g].len() { d.push(means[g][i] - base[g][i]); }
+        q.push(gf::whitened_square(problem.groups[g], d, 1.0));
+    }
+    q
+}
+
+// The base model (no effect) on the specimens of `design` at each x = [ln E, ε_break] of `xs`: per
+// point its mean curve per group, or the first failure (a map with `error`); all points as one
+// batch. The groups come in the order of the design's speeds (make_data writes them so; read_data
+// keeps it).
+private fn base_means(problem, design, xs) {
+    let count = design.speeds.len() * design.replicates;
+    let runs = [];
+    for x in xs {
+        runs += design_runs(design, #{ youngs: x[0].exp(), breakage_strain: x[1] }, #{}).runs;
+    }
+    let results = if runs.len() > 0 { rigs::spt_batch(runs) } else { [] };
+    let out = [];
+    for j in 0..xs.len() {
+        let part = results.extract(j * count, count);
+        let failed = part.filter(|r| "error" in r);
+        if failed.len() > 0 {
+            out.push(#{ error: failed[0].error });
+            continue;
+        }
+        let at = [];
+        for s in 0..design.speeds.len() {
+            let mine = part.extract(s * design.replicates, design.replicates);
+            at.push(mean_on(problem.groups[s].grid, mine.map(|r| r.curve)));
+        }
+        out.push(at);
+    }
+    out
+}
+
+// The base model refitted to the group `means`: Nelder–Mead over x = [ln E, ε_break] within the
+// workflow's bounds from x0, where q per group is `q0`, in `budget` evaluations, logged to
+// `checkpoint`. Returns #{ x, q (per group at x), evaluations }.
+private fn refit_base(problem, design, means, x0, q0, budget, checkpoint) {
+    let b = workflow_defaults().bounds;
+    let total = |q| q.reduce(|t, v| t + v, 0.0);
+    let key = |x| `${x}`;
+    let seen = #{};
+    seen[key.call(x0)] = q0;
+    let q_at = |xs| {
+        let todo = xs.filter(|x| !(key.call(x) in seen));
+        let at = base_means(problem, design, todo);
+        for j in 0..todo.len() {
+            seen[key.call(todo[j])] = if type_of(at[j]) == "map" { at[j] } else { q_per_group(problem, means, at[j]) };
+        }
+        xs.map(|x| seen[key.call(x)])
+    };
+    let objective = |xs| q_at.call(xs).map(|q| if type_of(q) == "map" { q } else { total.call(q) });
+    let nm = refine::nelder_mead(objective, x0,
+                                 #{ bounds: [[b.youngs[0].ln(), b.youngs[1].ln()], b.breakage_strain],
+                                    f0: total.call(q0), max_evaluations: budget, checkpoint: checkpoint,
+                                    failed: "penalty", penalty: 1.0e12 });
+    #{ x: nm.x, q: q_at.call([nm.x])[0], evaluations: nm.evaluations }
 }
 
 // --- The workflow: calibrate, locate, try each effect, decide, show ---

@@ -70,6 +70,7 @@ fn small_settings(name: &str) -> Option<&'static [&'static str]> {
             "max_displacement=0.03",
             "replicates=2",
             "speeds=1.0",
+            "refit_evaluations=4",
         ]),
         "sensitivity.rhai" => Some(&[
             "diameter=0.8",
@@ -235,7 +236,8 @@ fn effect_signatures_script_writes_a_row_per_effect() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "effect,parameters,q_per_speed,q,change_N,replicates_needed,error"
+        "effect,parameters,q_per_speed,q,change_N,replicates_needed,q_refit_per_speed,q_refit,\
+         youngs_refit_MPa,breakage_strain_refit,replicates_needed_refit,q_floor,error"
     );
     let mut effects: Vec<&str> = lines.map(|l| l.split(',').next().unwrap()).collect();
     effects.sort();

@@ -3,7 +3,8 @@
 //! measured in units of that scatter. Known answers: the model's parameters are recovered from
 //! many synthetic replicates drawn with them, the Sherman–Morrison form equals the quadratic form of
 //! the explicitly inverted covariance, and the truth scores about 1 against a mean of replicates.
-//! And an effect's signature in those units (discrepancy::signatures) grows with its strength.
+//! And an effect's signature in those units (discrepancy::signatures) grows with its strength, and
+//! a refit of the base model takes it over with the modulus that the effect's physics implies.
 
 mod cli;
 
@@ -154,6 +155,34 @@ fn a_stronger_effect_has_the_larger_signature() {
         "q: weak {weak}, strong {strong}"
     );
     assert!(value(&run.stdout, "needed") >= 1.0, "{}", run.stdout);
+}
+
+#[test]
+fn a_refit_base_takes_over_an_effect_with_the_modulus_its_physics_implies() {
+    // A machine spring in series makes the agglomerate look softer, a stiff coating stiffer: a
+    // base model refitted to either moves Young's modulus that way from the truth (600 MPa), and
+    // what is left of the signature is no larger than before.
+    let source = r#"import "discrepancy" as d;
+        let rows = d::signatures("data", #{ effects: ["compliance", "coating"], replicates: 4,
+            speeds: [1.0], diameter: 0.8 * mm, max_displacement: 0.08 * mm, refit_evaluations: 16,
+            youngs: [6.0e8, 6.0e8], breakage_strain: [0.005, 0.005] });
+        for r in rows {
+            print(`${r.effect}_e=${r.refit.youngs / MPa} ${r.effect}_q=${r.q_total} ${r.effect}_refit=${r.q_refit_total} ${r.effect}_floor=${r.q_floor_total}`);
+        }"#;
+    let dir = scratch("refit-signatures");
+    let run = script(&dir, "case.rhai", source, &["--allow-write=."]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let v = |key: &str| value(&run.stdout, key);
+    assert!(v("compliance_e") < 590.0, "{}", run.stdout);
+    assert!(v("coating_e") > 610.0, "{}", run.stdout);
+    for effect in ["compliance", "coating"] {
+        let (q, refit, floor) = (
+            v(&format!("{effect}_q")),
+            v(&format!("{effect}_refit")),
+            v(&format!("{effect}_floor")),
+        );
+        assert!(refit <= q && refit > floor, "{effect}: {}", run.stdout);
+    }
 }
 
 /// Σ x = r by Gaussian elimination with partial pivoting.
