@@ -14,8 +14,9 @@
 //
 // Knobs: effects (comma separated; all), levels (comma separated from 0 = weak, 1, 2 = strong;
 // 0,1,2), seeds (per effect and level; 2), nulls (12), first_seed (1); the small case's settings
-// may be changed: replicates, max_displacement [mm] (the data), specimens, particles, iterations,
-// base_evaluations, scan, effect_evaluations, points (the workflow).
+// may be changed: replicates, max_displacement [mm], speeds (m/s, comma separated) (the data),
+// specimens, particles, iterations, base_evaluations, scan, effect_evaluations, points (the
+// workflow).
 
 import "discrepancy" as d;
 
@@ -29,6 +30,8 @@ let first_seed = arg("first_seed", 1);
 let small = d::small_case();
 small.data.replicates = arg("replicates", small.data.replicates);
 small.data.max_displacement = arg("max_displacement", small.data.max_displacement / mm) * mm;
+let speeds = `${arg("speeds", "")}`;
+if speeds != "" { small.data.speeds = speeds.split(",").map(|v| parse_float(v)); }
 for key in ["specimens", "particles", "iterations", "base_evaluations", "scan", "effect_evaluations"] {
     small.workflow[key] = arg(key, small.workflow[key]);
 }

@@ -52,8 +52,9 @@ for r in rows {
         continue;
     }
     let refit = r.refit ?? #{};
+    let floor = if "floor_error" in r { "not measured: " + r.floor_error } else { `q ${r.q_floor_total}` };
     let after = if "q_refit" in r {
-        `; after the refit (E ${refit.youngs / MPa} MPa, ε_break ${refit.breakage_strain}) q ${r.q_refit_total}, replicates needed ${r.replicates_needed_refit} (chaos alone: q ${r.q_floor_total})`
+        `; after the refit (E ${refit.youngs / MPa} MPa, ε_break ${refit.breakage_strain}) q ${r.q_refit_total}, replicates needed ${r.replicates_needed_refit} (chaos alone: ${floor})`
     } else { "" };
     print(`${r.effect} ${r.parameters}: q ${r.q_total} (${r.q}), RMS change ${r.change} N, held-out replicates needed per speed ${r.replicates_needed}${after}`);
     let parameters = [];

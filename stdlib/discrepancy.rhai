@@ -538,8 +538,9 @@ fn small_case() {
 // q_refit (or q without a refit) first: #{ effect, parameters, q (per speed), q_total, change (RMS
 // of Δ over all points [N]), length (the scatter's correlation length in grid points),
 // replicates_needed, and with a refit q_refit (per speed), q_refit_total, refit #{ youngs,
-// breakage_strain, evaluations }, replicates_needed_refit, q_floor (per speed), q_floor_total };
-// an effect whose data fail has `error` instead.
+// breakage_strain, evaluations }, replicates_needed_refit, q_floor (per speed), q_floor_total (or
+// floor_error where a specimen of the nudged base fails) }; an effect whose data fail has `error`
+// instead.
 fn signatures(dir, opts) {
     expect("discrepancy::signatures", "dir", dir, "string");
     expect("discrepancy::signatures", "opts", opts, "map");
@@ -574,11 +575,14 @@ fn signatures(dir, opts) {
     // What chaos alone gives after a fit: the base at E·(1 + 10⁻⁴) on the same specimens against the
     // base (docs/discrepancy.md, Limits: a change this small moves a specimen's curve as much as a
     // large one).
+    // A specimen of the nudged base that fails leaves the floor unmeasured, with the failure said.
     let floor = ();
+    let floor_error = ();
     if refits > 0 {
         let x = [without.truth.youngs.ln() + 1.0e-4, without.truth.breakage_strain];
         let nudged = base_means(problem, design, [x])[0];
-        if type_of(nudged) != "map" { floor = q_per_group(problem, nudged, problem.groups.map(|g| g.mean)); }
+        if type_of(nudged) == "map" { floor_error = nudged.error; }
+        else { floor = q_per_group(problem, nudged, problem.groups.map(|g| g.mean)); }
     }
     let out = [];
     for effect in effects {
@@ -608,6 +612,7 @@ fn signatures(dir, opts) {
             row.replicates_needed_refit = needed.call(row.q_refit_total);
             row.q_floor = floor;
             row.q_floor_total = if floor == () { () } else { floor.reduce(|t, v| t + v, 0.0) };
+            if floor_error != () { row.floor_error = floor_error; }
         }
         out.push(row);
     }
