@@ -16,7 +16,7 @@
 // 0,1,2), seeds (per effect and level; 2), nulls (12), first_seed (1); the small case's settings
 // may be changed: replicates, max_displacement [mm], speeds (m/s, comma separated) (the data),
 // specimens, particles, iterations, base_evaluations, scan, effect_evaluations, points (the
-// workflow).
+// workflow), dt_safety (both: 0.1).
 
 import "discrepancy" as d;
 
@@ -32,6 +32,10 @@ small.data.replicates = arg("replicates", small.data.replicates);
 small.data.max_displacement = arg("max_displacement", small.data.max_displacement / mm) * mm;
 let speeds = `${arg("speeds", "")}`;
 if speeds != "" { small.data.speeds = speeds.split(",").map(|v| parse_float(v)); }
+// One time step safety factor for the data and the workflow's simulations alike.
+let dt_safety = arg("dt_safety", d::workflow_defaults().dt_safety);
+small.data.dt_safety = dt_safety;
+small.workflow.dt_safety = dt_safety;
 for key in ["specimens", "particles", "iterations", "base_evaluations", "scan", "effect_evaluations"] {
     small.workflow[key] = arg(key, small.workflow[key]);
 }

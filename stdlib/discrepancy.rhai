@@ -1050,9 +1050,19 @@ fn run(dir, opts) {
         let z = if against_own.z < against_base.z { against_own } else { against_base };
         let qualifies = if held { z.z >= o.z && s.bic < base_score.bic }
                         else { base_score.bic - s.bic >= o.bic };
+        // A held-out simulation that failed (a specimen blew up) leaves z at 0: the effect cannot
+        // qualify, and the report says why rather than show a bare 0.
+        let failure = ();
+        if held {
+            for part in [["the effect's fit", f.held_sim], ["the base", base.held_sim],
+                         ["the base at the fit's E and ε_break", f.own_base_sim]] {
+                if failure == () && part[1].error != "" { failure = `${part[0]} on the unseen specimens: ${part[1].error}`; }
+            }
+        }
         tried.push(#{ effect: f.effect, fit: f, score: s, z: z.z, drop: z.drop, qualifies: qualifies,
-                      z_parts: [against_base.z, against_own.z] });
-        print(`discrepancy: ${f.effect}: fit ${s.fit} N, held out ${s.held_out} N (score ${s.held_out_score}, z ${z.z}), BIC ${s.bic - base_score.bic} against the base`);
+                      z_parts: [against_base.z, against_own.z], failure: failure });
+        let failed = if failure == () { "" } else { `; held-out test not possible: ${failure}` };
+        print(`discrepancy: ${f.effect}: fit ${s.fit} N, held out ${s.held_out} N (score ${s.held_out_score}, z ${z.z}), BIC ${s.bic - base_score.bic} against the base${failed}`);
     }
     // Best first: by held-out score, or by BIC where nothing is held out.
     let key = |t| if held { t.score.held_out_score } else { t.score.bic };
@@ -1101,6 +1111,7 @@ fn run(dir, opts) {
     let ranking = tried.map(|t| #{ effect: t.effect, held_out: t.score.held_out,
                                    held_out_score: t.score.held_out_score, held_out_z: t.z,
                                    held_out_z_against: #{ base: t.z_parts[0], own_base: t.z_parts[1] },
+                                   held_out_failure: t.failure,
                                    fit: t.score.fit, fit_score: t.score.fit_score, bic: t.score.bic,
                                    delta_bic: t.score.bic - base_score.bic, qualifies: t.qualifies,
                                    parameters: t.fit.model.effects[t.effect],
@@ -1129,7 +1140,8 @@ fn run(dir, opts) {
         not_detectable: undetected,
         noise: #{ split: problem.split, correlation_length: length, independent_points: n_eff,
                   from: if problem.groups.some(|g| g.m >= 2) { "replicates" } else { "curve" } },
-        notes: data.notes, data: dir,
+        notes: data.notes + tried.filter(|t| t.failure != ()).map(|t| `${t.effect}: held-out test not possible: ${t.failure}`),
+        data: dir,
         cost: #{ simulations: cache.simulations, seconds: cache.seconds, specimens: o.specimens },
         settings: #{ specimens: o.specimens, seed: o.seed, points: o.points, bounds: o.bounds,
                      base_evaluations: o.base_evaluations, effect_evaluations: o.effect_evaluations,
