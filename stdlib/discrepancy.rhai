@@ -386,17 +386,8 @@ fn locate(measured, simulated, n) {
     for c in measured { x_end = min(x_end, c.x[c.len - 1]); }
     let grid = linspace(0.0, x_end, n);
     let m = measured.len();
-    let mean_of = |curves| {
-        let sum = [];
-        sum.pad(n, 0.0);
-        for c in curves {
-            let y = c.resample(grid).y;
-            for i in 0..n { sum[i] += y[i]; }
-        }
-        sum.map(|v| v / curves.len().to_float())
-    };
-    let f_meas = mean_of.call(measured);
-    let f_sim = mean_of.call(sims);
+    let f_meas = mean_on(grid, measured);
+    let f_sim = mean_on(grid, sims);
     let r = [];
     for i in 0..n { r.push(f_meas[i] - f_sim[i]); }
     let noise = [];
