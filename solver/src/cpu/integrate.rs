@@ -54,8 +54,9 @@ pub fn gather_kick_drift(scene: &mut Scene, kick: f64, dt: f64) {
             *f_out = f;
             *t_out = t;
             if !fixed[i] {
-                *v += f / mass[i] * kick;
-                *w += t / inertia[i] * kick;
+                // Two divisions instead of six.
+                *v += f * (kick / mass[i]);
+                *w += t * (kick / inertia[i]);
             }
             *x += *v * dt;
         });

@@ -20,12 +20,11 @@ pub struct BondStresses {
 impl BondStresses {
     #[inline(always)]
     pub fn new(loads: &BondLoads, s: &BondSection) -> Self {
-        let r = 0.5 * s.diameter;
         BondStresses {
-            tension: loads.f_n.max(0.0) / s.area,
-            bending: loads.m_bend.length() * r / s.inertia,
-            shear: loads.f_t.length() / s.area,
-            torsion: loads.m_tor.length() * r / s.polar,
+            tension: loads.f_n.max(0.0) * s.inv_area,
+            bending: loads.m_bend.length() * s.bending_stress,
+            shear: loads.f_t.length() * s.inv_area,
+            torsion: loads.m_tor.length() * (0.5 * s.bending_stress),
         }
     }
 
@@ -50,18 +49,34 @@ crate::parameters! {
     }
 }
 
+/// True when both criteria hold by a margin that squares can decide: σ < σ_max exactly, as
+/// b|M_b| < σ_max − t with both sides squared, and τ < τ_max by (s + q)² ≤ 2(s² + q²) < τ_max².
+/// The intact bond, by far the common case, then needs none of the three square roots (the bond
+/// step waits on the divider); a bond near its strengths takes [`BondStresses`] as before.
+#[inline(always)]
+fn surely_intact(loads: &BondLoads, s: &BondSection, tensile_strength: f64, shear_strength: f64) -> bool {
+    let room = tensile_strength - loads.f_n.max(0.0) * s.inv_area;
+    let bending = loads.m_bend.length_squared() * (s.bending_stress * s.bending_stress);
+    let shear = loads.f_t.length_squared() * (s.inv_area * s.inv_area);
+    let torsion = loads.m_tor.length_squared() * (0.25 * s.bending_stress * s.bending_stress);
+    room > 0.0 && bending < room * room && 2.0 * (shear + torsion) < shear_strength * shear_strength
+}
+
 /// One step of an elastic bond with strengths σ_max (`tensile_strength`) and τ_max
 /// (`shear_strength`). When both criteria are met the one passed by the larger ratio is the failure;
 /// the mode is the larger of its two terms (tension or bending for σ, shear or torsion for τ).
 #[inline(always)]
 pub fn bond_elastic(tensile_strength: f64, shear_strength: f64, t: &Trial, c: &BondConstants) -> LawResult {
     let ok = LawResult::intact(t.strain, 0.0, &t.springs, c);
-    let s = BondStresses::new(&ok.loads, &c.section);
-    let ratio_sigma = s.normal() / tensile_strength;
-    let ratio_tau = s.tangential() / shear_strength;
-    if ratio_sigma < 1.0 && ratio_tau < 1.0 {
+    if surely_intact(&ok.loads, &c.section, tensile_strength, shear_strength) {
         return ok;
     }
+    let s = BondStresses::new(&ok.loads, &c.section);
+    if s.normal() < tensile_strength && s.tangential() < shear_strength {
+        return ok;
+    }
+    let ratio_sigma = s.normal() / tensile_strength;
+    let ratio_tau = s.tangential() / shear_strength;
     let failure = if ratio_sigma >= ratio_tau {
         let mode = if s.tension >= s.bending {
             FailureMode::Tension
@@ -192,5 +207,45 @@ mod tests {
         let f = run(strain, springs).failure.unwrap();
         assert_eq!(f.mode, FailureMode::Tension);
         assert!((f.ratio - 1.1).abs() < 1e-12);
+    }
+
+    /// The square-root-free test never calls a bond intact that the stresses break, and it
+    /// decides every bond whose τ lies below τ_max/√2 (where (s + q)² ≤ 2(s² + q²) < τ_max²).
+    #[test]
+    fn the_quick_test_agrees_with_the_stresses() {
+        let c = constants();
+        let s = c.section;
+        let mut rng = crate::agglomerate::Rng::new(7);
+        let (mut quick, mut exact_only) = (0, 0);
+        for _ in 0..20_000 {
+            let u: [f64; 8] = std::array::from_fn(|_| 2.0 * rng.next_f64() - 1.0);
+            // Each load up to 0.8 times what breaks the bond alone.
+            let scale = |limit: f64, per_load: f64| 0.8 * limit / per_load;
+            let tau_f = scale(TAU_MAX, s.inv_area);
+            let sigma_m = scale(SIGMA_MAX, s.bending_stress);
+            let loads = BondLoads {
+                f_n: u[0] * scale(SIGMA_MAX, s.inv_area),
+                f_t: DVec3::new(0.0, u[1], u[2]) * tau_f,
+                m_tor: DVec3::new(u[3] * scale(TAU_MAX, 0.5 * s.bending_stress), 0.0, 0.0),
+                m_bend: DVec3::new(0.0, u[4], u[5]) * sigma_m,
+            };
+            let st = BondStresses::new(&loads, &s);
+            let holds = st.normal() < SIGMA_MAX && st.tangential() < TAU_MAX;
+            let sure = surely_intact(&loads, &s, SIGMA_MAX, TAU_MAX);
+            assert!(
+                !sure || holds,
+                "{loads:?}: quick says intact, stresses say broken"
+            );
+            if st.normal() < SIGMA_MAX && st.tangential() < TAU_MAX / 2f64.sqrt() * (1.0 - 1e-12) {
+                assert!(sure, "{loads:?}: well within the strengths");
+            }
+            quick += sure as u32;
+            exact_only += (holds && !sure) as u32;
+        }
+        // Both branches ran.
+        assert!(
+            quick > 2000 && exact_only > 200,
+            "{quick} quick, {exact_only} exact only"
+        );
     }
 }

@@ -12,24 +12,34 @@ use crate::scene::FailureMode;
 use glam::DVec3;
 use std::f64::consts::PI;
 
-/// Cross-section of a bond of diameter d_b: A = πd_b²/4, I = πd_b⁴/64, J = 2I.
+/// Cross-section of a bond of diameter d_b: A = πd_b²/4, I = πd_b⁴/64, J = 2I, and the factors
+/// that turn loads into the stresses of the breakage criteria.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct BondSection {
     pub diameter: f64,
     pub area: f64,
     pub inertia: f64,
     pub polar: f64,
+    /// 1/A: a force over it is a stress.
+    pub inv_area: f64,
+    /// (d_b/2)/I = 32/(πd_b³): the outer-fibre stress per unit bending moment. (d_b/2)/J is half
+    /// of it.
+    pub bending_stress: f64,
 }
 
 impl BondSection {
     #[inline(always)]
     pub fn new(diameter: f64) -> Self {
-        let inertia = PI * diameter.powi(4) / 64.0;
+        let area = PI * diameter * diameter / 4.0;
+        let inertia = area * diameter * diameter / 16.0;
+        let inv_area = 1.0 / area;
         BondSection {
             diameter,
-            area: PI * diameter * diameter / 4.0,
+            area,
             inertia,
             polar: 2.0 * inertia,
+            inv_area,
+            bending_stress: 2.0 * PI * diameter * inv_area * inv_area,
         }
     }
 }
@@ -49,22 +59,32 @@ pub struct BondConstants {
     pub k_t: f64,
     pub k_tor: f64,
     pub k_bend: f64,
+    /// 1/L₀
+    pub inv_length0: f64,
 }
 
 impl BondConstants {
     #[inline(always)]
     pub fn new(youngs: f64, shear_modulus: f64, diameter: f64, length0: f64) -> Self {
         let section = BondSection::new(diameter);
+        let inv_length0 = 1.0 / length0;
         BondConstants {
             section,
             length0,
             youngs,
             shear_modulus,
-            k_n: youngs * section.area / length0,
-            k_t: shear_modulus * section.area / length0,
-            k_tor: shear_modulus * section.polar / length0,
-            k_bend: youngs * section.inertia / length0,
+            k_n: youngs * section.area * inv_length0,
+            k_t: shear_modulus * section.area * inv_length0,
+            k_tor: shear_modulus * section.polar * inv_length0,
+            k_bend: youngs * section.inertia * inv_length0,
+            inv_length0,
         }
+    }
+
+    /// ε = (L − L₀)/L₀ of a bond of length L, tension positive.
+    #[inline(always)]
+    pub fn strain(&self, length: f64) -> f64 {
+        (length - self.length0) * self.inv_length0
     }
 }
 
@@ -82,13 +102,6 @@ pub struct BondKinematics {
     pub v_rel: DVec3,
     /// ω_b − ω_a [rad/s]
     pub w_rel: DVec3,
-}
-
-impl BondKinematics {
-    /// ε = (L − L₀)/L₀, tension positive.
-    pub fn strain(&self, length0: f64) -> f64 {
-        (self.length - length0) / length0
-    }
 }
 
 /// Axis, length and midpoint relative velocities of a bond whose particles moved with the given
@@ -110,9 +123,10 @@ pub fn bond_kinematics(
     let length = d.length();
     let d_mid = d - 0.5 * dt * (v_b - v_a);
     let length_mid = d_mid.length();
-    let n_mid = d_mid / length_mid;
+    // Reciprocals: one division for three components.
+    let n_mid = d_mid * (1.0 / length_mid);
     BondKinematics {
-        n: d / length,
+        n: d * (1.0 / length),
         length,
         n_mid,
         v_rel: (v_b - v_a) - (0.5 * length_mid) * (w_a + w_b).cross(n_mid),

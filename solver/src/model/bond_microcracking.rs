@@ -75,7 +75,7 @@ pub fn bond_microcracking(
         released += 0.5 * c.section.area * c.length0 * (sigma * sigma - sigma_new * sigma_new) / c.youngs;
         cracks += 1;
     }
-    let tau = c.shear_modulus * springs.shear.length() / c.length0;
+    let tau = c.shear_modulus * springs.shear.length() * c.inv_length0;
     if tau > limits.shear_yield_stress {
         let factor = limits.weakening * draw(cracks);
         released += 0.5 * c.k_t * springs.shear.length_squared() * (1.0 - factor * factor);

@@ -68,7 +68,7 @@ pub fn bond_step(
     let increment = if state.evaluated { dt } else { 0.0 };
     let kin = bond_kinematics(e.x_a, e.v_a, e.w_a, e.x_b, e.v_b, e.w_b, increment);
     let trial = Trial {
-        strain: kin.strain(c.length0),
+        strain: c.strain(kin.length),
         plastic_strain: state.plastic_strain,
         springs: update_springs(&state.springs, state.axis, &kin, c, increment),
     };
