@@ -56,12 +56,7 @@ fn advance(scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
     let constants = scene.pair_constants();
     let n_mat = scene.materials.len();
     let skin = scene.skin();
-    // Bonds or particles added since the last run: re-index (cheap, once per advance call).
-    if scene.bonds.per_particle_offsets.len() != scene.particles.len() + 1
-        || scene.bonds.per_particle.len() != 2 * scene.bonds.len()
-    {
-        scene.bonds.index_by_particle(scene.particles.len());
-    }
+    scene.bonds.ensure_index(scene.particles.len());
     let domain = health::fixed_domain(scene);
     for _ in 0..steps {
         if neighbours::needs_rebuild(&scene.contacts, &scene.particles, &scene.walls, skin) {

@@ -230,11 +230,7 @@ impl GpuBackend {
         self.state = None;
         for scene in scenes.iter_mut() {
             let n = scene.particles.len();
-            if scene.bonds.per_particle_offsets.len() != n + 1
-                || scene.bonds.per_particle.len() != 2 * scene.bonds.len()
-            {
-                scene.bonds.index_by_particle(n);
-            }
+            scene.bonds.ensure_index(n);
             let c = &scene.contacts;
             if !c.valid || c.built_at.len() != n || c.walls_built_at.len() != scene.walls.len() {
                 let skin = scene.skin();

@@ -935,7 +935,7 @@ mod tests {
             s.add_bond(ParticleId(k as u32 - 1), ParticleId(k as u32), 1e-3, model)
                 .unwrap();
         }
-        s.bonds.index_by_particle(n);
+        s.bonds.ensure_index(n);
         let skin = s.skin();
         neighbours::rebuild(&mut s.contacts, &s.particles, &s.walls, skin);
         s

@@ -144,8 +144,16 @@ impl Bonds {
         self.a.len() - 1
     }
 
+    /// Rebuilds the per-particle index if bonds or particles were added since it was built
+    /// (cheap to test, so the backends call it once per advance).
+    pub fn ensure_index(&mut self, particles: usize) {
+        if self.per_particle_offsets.len() != particles + 1 || self.per_particle.len() != 2 * self.len() {
+            self.index_by_particle(particles);
+        }
+    }
+
     /// Rebuilds the per-particle CSR index; bonds of a particle in ascending bond order.
-    pub fn index_by_particle(&mut self, particles: usize) {
+    fn index_by_particle(&mut self, particles: usize) {
         let mut counts = vec![0u32; particles + 1];
         for k in 0..self.len() {
             counts[self.a[k] as usize + 1] += 1;
