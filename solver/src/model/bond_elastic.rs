@@ -51,8 +51,8 @@ crate::parameters! {
 
 /// True when both criteria hold by a margin that squares can decide: σ < σ_max exactly, as
 /// b|M_b| < σ_max − t with both sides squared, and τ < τ_max by (s + q)² ≤ 2(s² + q²) < τ_max².
-/// The intact bond, by far the common case, then needs none of the three square roots (the bond
-/// step waits on the divider); a bond near its strengths takes [`BondStresses`] as before.
+/// The intact bond, by far the common case, then needs none of the three square roots; a bond
+/// near its strengths takes [`BondStresses`] as before.
 #[inline(always)]
 fn surely_intact(loads: &BondLoads, s: &BondSection, tensile_strength: f64, shear_strength: f64) -> bool {
     let room = tensile_strength - loads.f_n.max(0.0) * s.inv_area;
@@ -218,7 +218,7 @@ mod tests {
         let mut rng = crate::agglomerate::Rng::new(7);
         let (mut quick, mut exact_only) = (0, 0);
         for _ in 0..20_000 {
-            let u: [f64; 8] = std::array::from_fn(|_| 2.0 * rng.next_f64() - 1.0);
+            let u: [f64; 6] = std::array::from_fn(|_| 2.0 * rng.next_f64() - 1.0);
             // Each load up to 0.8 times what breaks the bond alone.
             let scale = |limit: f64, per_load: f64| 0.8 * limit / per_load;
             let tau_f = scale(TAU_MAX, s.inv_area);
