@@ -17,7 +17,7 @@
 // agglomerates per group), seed, points, particles, iterations, base_evaluations, scan,
 // effect_evaluations, effects (comma separated names), youngs_min, youngs_max [Pa],
 // breakage_strain_min, breakage_strain_max, sample_spacing [µm], dt_safety, stop_fraction, z, bic,
-// fresh.
+// least_reach, fresh.
 //
 // Cost: (base_evaluations + effects × effect_evaluations + 2 × (1 + 2 × effects)) × groups ×
 // specimens simulations (the last on twice as many unseen specimens, for the held-out test), about
@@ -33,7 +33,7 @@ if data == "" {
 let defaults = d::workflow_defaults();
 let opts = #{};
 for key in ["specimens", "seed", "points", "particles", "iterations", "base_evaluations", "scan",
-            "effect_evaluations", "dt_safety", "stop_fraction", "z", "bic", "fresh"] {
+            "effect_evaluations", "dt_safety", "stop_fraction", "z", "bic", "least_reach", "fresh"] {
     opts[key] = arg(key, defaults[key]);
 }
 opts.sample_spacing = arg("sample_spacing", defaults.sample_spacing / um) * um;

@@ -700,7 +700,10 @@ private fn refit_base(problem, design, means, x0, q0, budget, checkpoint) {
 // (group_fit::fit_ranges()); the simulations' `sample_spacing`, `dt_safety`, `stop_fraction`;
 // `z`: the significance a held-out improvement needs (2.5: a one-sided 5 % shared among the eight
 // effects tried, Bonferroni); `bic`: the BIC drop that names an effect
-// when nothing is held out (6: "strong" on Kass and Raftery's 1995 scale); `checkpoint`: the cache
+// when nothing is held out (6: "strong" on Kass and Raftery's 1995 scale); `least_reach`: the
+// fraction of the travel an unseen simulation that failed part-way must have reached for the
+// held-out comparisons to run over the travel all reached (0.5: below half the curve the effects
+// barely differ, docs/discrepancy.md); `checkpoint`: the cache
 // file of simulations ("" for none); `fresh`: ignore it; `report`: a folder for discrepancy.json,
 // report.md and the plots ("" for none).
 fn workflow_defaults() {
@@ -710,7 +713,7 @@ fn workflow_defaults() {
         particles: 6, iterations: 4, base_evaluations: 40, scan: 3, effect_evaluations: 24,
         effects: effect_names(), ranges: gf::fit_ranges(),
         sample_spacing: 2.0e-6, dt_safety: 0.1, stop_fraction: 0.08,
-        z: 2.5, bic: 6.0, checkpoint: "", fresh: false, report: ""
+        z: 2.5, bic: 6.0, least_reach: 0.5, checkpoint: "", fresh: false, report: ""
     }
 }
 
@@ -730,6 +733,9 @@ private fn workflow_options(opts) {
     }
     if o.points < 8 {
         throw `discrepancy::run: ``points`` = ${o.points}: at least 8`;
+    }
+    if type_of(o.least_reach) != "f64" || !(o.least_reach > 0.0 && o.least_reach <= 1.0) {
+        throw `discrepancy::run: ``least_reach`` = ${o.least_reach}: needs a fraction of the travel in (0, 1]`;
     }
     if o.effect_evaluations <= 3 * o.scan + 1 {
         throw `discrepancy::run: ``effect_evaluations`` = ${o.effect_evaluations} must exceed 3 × ``scan`` + 1 = ${3 * o.scan + 1} (the scan's tests)`;
@@ -819,17 +825,35 @@ private fn held_out_z(problem, a, b, length, specimens) {
         let ra = [];
         let rb = [];
         let d = [];
-        for i in 0..group.grid.len() {
+        // Over the travel both reached (simulations cut by group_fit::upto).
+        let points = a.curves[g].len().min(b.curves[g].len());
+        for i in 0..points {
             ra.push(group.held_mean[i] - a.curves[g][i]);
             rb.push(group.held_mean[i] - b.curves[g][i]);
             d.push(b.curves[g][i] - a.curves[g][i]);
         }
         drop += gf::whitened_square(group, ra, share) - gf::whitened_square(group, rb, share);
         apart += gf::whitened_square(group, d, share);
-        n += group.grid.len();
+        n += points;
     }
     if n == 0 || apart <= 0.0 { return #{ drop: 0.0, z: 0.0 }; }
     #{ drop: drop / n.to_float(), z: drop / (2.0 * sqrt(length.to_float() * apart)) }
+}
+
+// Why an effect's held-out test cannot be made, or () where it can: the first of `parts` ([what,
+// simulation] pairs: the effect's fit, the base, the base at the fit's E and ε_break, each on the
+// unseen specimens) that failed before the travel they are compared over (a failed simulation
+// leaves z at 0, so the effect cannot qualify, and the report says why rather than show a bare 0).
+fn held_out_failure(parts) {
+    expect("discrepancy::held_out_failure", "parts", parts, "array of arrays");
+    for part in parts {
+        if type_of(part) != "array" || part.len() != 2 || type_of(part[0]) != "string" || type_of(part[1]) != "map" {
+            throw `discrepancy::held_out_failure: ``parts``: ${part} is not a [what, simulation] pair`;
+        }
+        let error = part[1].error ?? "";
+        if error != "" { return `${part[0]} on the unseen specimens: ${error}`; }
+    }
+    ()
 }
 
 // Bayesian information criterion of a fit with k parameters on n_eff independent points.
@@ -997,6 +1021,7 @@ fn run(dir, opts) {
     // With nothing held out the decision rests on the BIC of the fitted specimens alone, and the
     // fitted simulations stand in below.
     let held = problem.split != "none";
+    let held_reach = problem.groups.map(|g| g.grid.len());
     let own_bases = starts.map(|x| gf::model_at(spec0, x));
     let on_unseen = [base.sim] + fits.map(|f| f.sim) + fits.map(|f| base.sim);
     let unseen = o;
@@ -1008,6 +1033,31 @@ fn run(dir, opts) {
         unseen_problem.tag = `unseen specimens ${unseen.seed}+${unseen.specimens} `;
         on_unseen = cache.simulated(unseen_problem, unseen,
                                     [base.model] + fits.map(|f| f.model) + own_bases);
+        // A specimen that blew up late (a Hertz contact at 60-70 % overlap releasing its energy,
+        // docs/discrepancy.md) would leave its model untested: all are compared over the travel
+        // every one of them reached, unless one failed before `least_reach` of it.
+        held_reach = gf::common_reach(problem, on_unseen, o.least_reach);
+        on_unseen = on_unseen.map(|s| gf::upto(s, held_reach));
+    }
+    let cut_notes = [];
+    let labels = ["the base"] + fits.map(|f| `${f.effect}'s fit`)
+                 + fits.map(|f| `the base at ${f.effect}'s E and ε_break`);
+    for k in 0..on_unseen.len() {
+        let why = on_unseen[k].cut_by ?? "";
+        if why != "" { cut_notes.push(`${labels[k]} failed late on the unseen specimens: ${why}`); }
+    }
+    let held_travel = [];
+    for g in 0..problem.groups.len() {
+        let grid = problem.groups[g].grid;
+        held_travel.push(if held_reach[g] > 0 { grid[held_reach[g] - 1] } else { 0.0 });
+    }
+    if cut_notes.len() > 0 {
+        let parts = [];
+        for g in 0..held_travel.len() {
+            let grid = problem.groups[g].grid;
+            parts.push(`${held_travel[g] / mm} of ${grid[grid.len() - 1] / mm} mm`);
+        }
+        cut_notes.insert(0, `held-out comparisons over the travel every unseen simulation reached (per group: ${parts}):`);
     }
     base.held_sim = on_unseen[0];
     for k in 0..fits.len() {
@@ -1041,15 +1091,9 @@ fn run(dir, opts) {
         let z = if against_own.z < against_base.z { against_own } else { against_base };
         let qualifies = if held { z.z >= o.z && s.bic < base_score.bic }
                         else { base_score.bic - s.bic >= o.bic };
-        // A held-out simulation that failed (a specimen blew up) leaves z at 0: the effect cannot
-        // qualify, and the report says why rather than show a bare 0.
-        let failure = ();
-        if held {
-            for part in [["the effect's fit", f.held_sim], ["the base", base.held_sim],
-                         ["the base at the fit's E and ε_break", f.own_base_sim]] {
-                if failure == () && part[1].error != "" { failure = `${part[0]} on the unseen specimens: ${part[1].error}`; }
-            }
-        }
+        let failure = if held { held_out_failure([["the effect's fit", f.held_sim], ["the base", base.held_sim],
+                                                   ["the base at the fit's E and ε_break", f.own_base_sim]]) }
+                      else { () };
         tried.push(#{ effect: f.effect, fit: f, score: s, z: z.z, drop: z.drop, qualifies: qualifies,
                       z_parts: [against_base.z, against_own.z], failure: failure });
         let failed = if failure == () { "" } else { `; held-out test not possible: ${failure}` };
@@ -1130,8 +1174,9 @@ fn run(dir, opts) {
                                   detail: g.regimes }),
         not_detectable: undetected,
         noise: #{ split: problem.split, correlation_length: length, independent_points: n_eff,
+                  held_out_travel: if held { held_travel } else { () },
                   from: if problem.groups.some(|g| g.m >= 2) { "replicates" } else { "curve" } },
-        notes: data.notes + tried.filter(|t| t.failure != ()).map(|t| `${t.effect}: held-out test not possible: ${t.failure}`),
+        notes: data.notes + cut_notes + tried.filter(|t| t.failure != ()).map(|t| `${t.effect}: held-out test not possible: ${t.failure}`),
         data: dir,
         cost: #{ simulations: cache.simulations, seconds: cache.seconds, specimens: o.specimens },
         settings: #{ specimens: o.specimens, seed: o.seed, points: o.points, bounds: o.bounds,

@@ -202,10 +202,11 @@ private fn specimen_scatter(ys, mean, sd) {
     #{ scale: scale, shape: shape, length: correlation_length(whitened) }
 }
 
-// rᵀ Σ⁻¹ r / share for a residual `r` on a group's grid, Σ the covariance of one specimen (see
-// specimen_scatter) and `share` the variance of the compared quantity in units of one specimen's
-// (1/m for a mean of m; the sum of both shares for a difference of two means). The inverse of
-// diag(v) + s²·μμᵀ by the Sherman–Morrison formula.
+// rᵀ Σ⁻¹ r / share for a residual `r` on a group's grid (or on its first r.len() points: the travel
+// a simulation reached), Σ the covariance of one specimen (see specimen_scatter) over those points
+// and `share` the variance of the compared quantity in units of one specimen's (1/m for a mean of
+// m; the sum of both shares for a difference of two means). The inverse of diag(v) + s²·μμᵀ by the
+// Sherman–Morrison formula.
 fn whitened_square(group, r, share) {
     expect("group_fit::whitened_square", "group", group, "map with mean, scatter");
     expect("group_fit::whitened_square", "group.mean", group.mean, "array of numbers");
@@ -214,8 +215,8 @@ fn whitened_square(group, r, share) {
     expect("group_fit::whitened_square", "r", r, "array of numbers");
     expect("group_fit::whitened_square", "share", share, "number");
     let sc = group.scatter;
-    if r.len() != group.mean.len() || sc.shape.len() != group.mean.len() {
-        throw `group_fit::whitened_square: ``r`` has ${r.len()} values, ``group.mean`` ${group.mean.len()} and ``group.scatter.shape`` ${sc.shape.len()}: one per grid point each`;
+    if r.len() > group.mean.len() || sc.shape.len() != group.mean.len() {
+        throw `group_fit::whitened_square: ``r`` has ${r.len()} values, ``group.mean`` ${group.mean.len()} and ``group.scatter.shape`` ${sc.shape.len()}: one per grid point each (r at most)`;
     }
     if !(share > 0.0) { throw `group_fit::whitened_square: ``share`` = ${share}: needs a variance share > 0`; }
     let q = 0.0;
@@ -359,10 +360,13 @@ private fn specimen(model, g, k, o) {
 }
 
 // The simulated mean curves of `models` on each group's grid: per model #{ curves (one force array
-// per group), error ("" or the first failure's message) }. Models already in the cache are not run
-// again; the others run as one batch (all groups, all specimens), then the cache is saved. A
-// problem with a `tag` (tests at other conditions than those measured) keeps its own entries.
-// Returns #{ cache (updated), sims }.
+// per group), error ("" or the first failure's message), reach (per group, the leading grid points
+// every specimen reached: all of them unless one failed) }. A specimen that failed part-way still
+// gives its curve up to the failure, so the mean holds for the first `reach` points (`upto` cuts a
+// simulation there). Models already in the cache are not run again, except failed ones cached
+// without a reach (by a version that kept no curve of a failure); the others run as one batch (all
+// groups, all specimens), then the cache is saved. A problem with a `tag` (tests at other
+// conditions than those measured) keeps its own entries. Returns #{ cache (updated), sims }.
 fn simulate(cache, problem, o, models) {
     expect("group_fit::simulate", "cache", cache, "map with path, fingerprint, models, simulations, seconds");
     expect("group_fit::simulate", "problem", problem, "map with groups");
@@ -373,7 +377,8 @@ fn simulate(cache, problem, o, models) {
     let tag = problem.tag ?? "";
     for m in models {
         let key = tag + m.to_json();
-        if key in cache.models || todo.contains(key) { continue; }
+        let kept = key in cache.models && (cache.models[key].error == "" || "reach" in cache.models[key]);
+        if kept || todo.contains(key) { continue; }
         todo.push(key);
         for g in problem.groups {
             for k in 0..o.specimens { runs.push(specimen(m, g, k, o)); }
@@ -388,31 +393,82 @@ fn simulate(cache, problem, o, models) {
         for key in todo {
             let curves = [];
             let error = "";
+            let reach = [];
             for g in problem.groups {
                 let n = g.grid.len();
                 let sum = [];
                 sum.pad(n, 0.0);
+                let least = n;
                 for k in 0..o.specimens {
                     let r = results[at];
                     at += 1;
                     if "error" in r {
                         if error == "" { error = r.error; }
-                        continue;
+                        if r.curve == () || r.curve.len < 2 {
+                            least = 0;
+                            continue;
+                        }
+                        let last = r.curve.x[r.curve.len - 1];
+                        least = least.min(g.grid.filter(|x| x <= last).len());
                     }
                     let y = r.curve.resample(g.grid).y;
                     for i in 0..n { sum[i] += y[i] / o.specimens.to_float(); }
                 }
                 curves.push(sum);
+                reach.push(least);
             }
-            cache.models[key] = #{ curves: curves, error: error };
+            cache.models[key] = #{ curves: curves, error: error, reach: reach };
         }
         if cache.path != "" {
             write_json(cache.path, #{ version: 1, fingerprint: cache.fingerprint, models: cache.models });
         }
     }
     let sims = [];
-    for m in models { sims.push(cache.models[tag + m.to_json()]); }
+    for m in models {
+        let sim = cache.models[tag + m.to_json()];
+        // A simulation cached without a reach ran to its end.
+        if !("reach" in sim) { sim.reach = problem.groups.map(|g| g.grid.len()); }
+        sims.push(sim);
+    }
     #{ cache: cache, sims: sims }
+}
+
+// The leading grid points per group that all of `sims` reached, leaving out those that reached
+// less than the fraction `least` of a group's grid (they stay failed): the travel over which they
+// can be compared.
+fn common_reach(problem, sims, least) {
+    expect("group_fit::common_reach", "problem", problem, "map with groups");
+    expect("group_fit::common_reach", "sims", sims, "array of maps with reach");
+    expect("group_fit::common_reach", "least", least, "number");
+    let reach = problem.groups.map(|g| g.grid.len());
+    for s in sims {
+        let enough = true;
+        for g in 0..reach.len() {
+            if s.reach[g].to_float() < least * problem.groups[g].grid.len().to_float() { enough = false; }
+        }
+        if enough {
+            for g in 0..reach.len() { reach[g] = reach[g].min(s.reach[g]); }
+        }
+    }
+    reach
+}
+
+// A simulation cut to the first reach[g] points of each group: one that reached them becomes a
+// successful one over that travel (its failure kept as `cut_by`); one that did not is returned
+// as it is, failed.
+fn upto(sim, reach) {
+    expect("group_fit::upto", "sim", sim, "map with curves, error, reach");
+    expect("group_fit::upto", "reach", reach, "array of integers");
+    if reach.len() != sim.curves.len() {
+        throw `group_fit::upto: ``reach`` has ${reach.len()} values for ${sim.curves.len()} groups`;
+    }
+    for g in 0..reach.len() { if sim.reach[g] < reach[g] { return sim; } }
+    let cut = sim;
+    for g in 0..reach.len() { cut.curves[g] = sim.curves[g].extract(0, reach[g]); }
+    cut.reach = reach;
+    cut.cut_by = sim.error;
+    cut.error = "";
+    cut
 }
 
 // --- Misfits ---
@@ -423,7 +479,8 @@ private fn set_mean(group, set) {
 }
 
 // The RMS force difference [N] between the measured mean of `set` ("fit", "held" or "all") and a
-// simulation over every group that has curves in that set; failed_misfit() for a failed simulation,
+// simulation over every group that has curves in that set (over the points the simulation holds: a
+// cut one, `upto`, over its reach); failed_misfit() for a failed simulation,
 // () where the set is empty.
 fn misfit(problem, sim, set) {
     expect("group_fit::misfit", "problem", problem, "map with groups");
@@ -436,7 +493,7 @@ fn misfit(problem, sim, set) {
         let group = problem.groups[g];
         let y = set_mean(group, set);
         if y == () { continue; }
-        for i in 0..y.len() {
+        for i in 0..sim.curves[g].len() {
             ss += (y[i] - sim.curves[g][i]) ** 2;
             count += 1;
         }
@@ -445,7 +502,8 @@ fn misfit(problem, sim, set) {
 }
 
 // A simulation's misfit to the measured mean of `set` ("fit", "held" or "all") in units of their
-// scatter: √(Σ rᵀΣ⁻¹r / n) over every group with curves in that set, Σ the scatter of the measured
+// scatter: √(Σ rᵀΣ⁻¹r / n) over every group with curves in that set (and the points the simulation
+// holds, as in misfit), Σ the scatter of the measured
 // mean and of the simulated mean of `specimens` (see whitened_square): a residual along the
 // specimens' scale, which E takes over anyway, weighs as little as its scatter says, and the start
 // of the curve, where the specimens agree, as much. failed_misfit() for a failed simulation, ()
@@ -464,9 +522,9 @@ fn score(problem, sim, set, specimens) {
         if y == () { continue; }
         let m = if set == "fit" { group.fit.len() } else if set == "held" { group.held.len() } else { group.m };
         let r = [];
-        for i in 0..y.len() { r.push(y[i] - sim.curves[g][i]); }
+        for i in 0..sim.curves[g].len() { r.push(y[i] - sim.curves[g][i]); }
         q += whitened_square(group, r, 1.0 / m.to_float() + 1.0 / specimens.to_float());
-        count += y.len();
+        count += r.len();
     }
     if count == 0 { () } else { sqrt(q.max(0.0) / count.to_float()) }
 }
@@ -482,7 +540,7 @@ fn residuals(problem, sim, set) {
         let y = set_mean(group, set);
         if y == () { continue; }
         let part = [];
-        for i in 0..y.len() { part.push(y[i] - sim.curves[g][i]); }
+        for i in 0..sim.curves[g].len() { part.push(y[i] - sim.curves[g][i]); }
         r.push(part);
     }
     r

@@ -4,7 +4,9 @@
 //! many synthetic replicates drawn with them, the Sherman–Morrison form equals the quadratic form of
 //! the explicitly inverted covariance, and the truth scores about 1 against a mean of replicates.
 //! And an effect's signature in those units (discrepancy::signatures) grows with its strength, and
-//! a refit of the base model takes it over with the modulus that the effect's physics implies.
+//! a refit of the base model takes it over with the modulus that the effect's physics implies. A
+//! simulation that failed part-way is compared over the travel it reached, with the leading block
+//! of the covariance.
 
 mod cli;
 
@@ -115,16 +117,7 @@ fn the_whitened_square_is_the_quadratic_form_of_the_inverted_covariance() {
     let s2 = 0.3;
     let r = [0.5, -0.2, 0.7, 0.1];
     let share = 0.75;
-    let n = v.len();
-    let m: Vec<Vec<f64>> = (0..n)
-        .map(|i| {
-            (0..n)
-                .map(|j| s2 * mu[i] * mu[j] + if i == j { v[i] } else { 0.0 })
-                .collect()
-        })
-        .collect();
-    let x = solve(m, r.to_vec());
-    let q = r.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>() / share;
+    let q = explicit_square(&v, &mu, s2, &r) / share;
     let source = format!(
         r#"import "group_fit" as gf;
         let g = #{{ mean: {mu:?}, scatter: #{{ scale: {s2:?}, shape: {v:?}, length: 1 }} }};
@@ -133,6 +126,60 @@ fn the_whitened_square_is_the_quadratic_form_of_the_inverted_covariance() {
     let out = run("whitened-square", &source);
     let got = value(&out, "q");
     assert!((got - q).abs() < 1e-9 * q, "Sherman–Morrison {got}, explicit {q}");
+}
+
+#[test]
+fn the_whitened_square_of_a_shorter_residual_is_that_of_the_leading_block() {
+    // A simulation that failed part-way is compared over its first points: the covariance is then
+    // the leading block of Σ = diag(v) + s²·μμᵀ, inverted explicitly here.
+    let v = [0.04, 0.09, 0.25, 0.16];
+    let mu = [1.0, 2.0, 3.0, 3.5];
+    let s2 = 0.3;
+    let r = [0.5, -0.2, 0.7];
+    let q = explicit_square(&v, &mu, s2, &r);
+    let source = format!(
+        r#"import "group_fit" as gf;
+        let g = #{{ mean: {mu:?}, scatter: #{{ scale: {s2:?}, shape: {v:?}, length: 1 }} }};
+        print(`q=${{gf::whitened_square(g, {r:?}, 1.0)}}`);"#
+    );
+    let out = run("whitened-prefix", &source);
+    let got = value(&out, "q");
+    assert!((got - q).abs() < 1e-9 * q, "Sherman–Morrison {got}, explicit {q}");
+}
+
+#[test]
+fn a_simulation_that_failed_late_is_compared_over_the_travel_all_reached() {
+    // Four simulations of the 60-point group: one complete, two that failed late (at 50 and 45
+    // points), one that failed early (at 20, below half the curve).
+    let source = REPLICATES.replace("REPLICATE_COUNT", "4")
+        + r#"
+        import "discrepancy" as d;
+        let sim = |reach, error| #{ curves: [mu], error: error, reach: [reach] };
+        let sims = [sim.call(60, ""), sim.call(50, "blew up at 50"), sim.call(45, "blew up at 45"),
+                    sim.call(20, "blew up at 20")];
+        let reach = gf::common_reach(problem, sims, 0.5);
+        let cut = sims.map(|s| gf::upto(s, reach));
+        print(`reach=${reach[0]} points=${cut[1].curves[0].len()}`);
+        let failure = |k| d::held_out_failure([["the fit", cut[0]], ["the base", cut[k]]]);
+        print(`late=${failure.call(2) == ()} cut_by=${cut[2].cut_by}`);
+        print(`early=${failure.call(3)}`);
+        // The late one compares over its 45 points: the truth's own misfit there, as a whole.
+        let whole = gf::misfit(problem, #{ curves: [mu.extract(0, 45)], error: "" }, "held");
+        print(`same=${gf::misfit(problem, cut[2], "held") == whole}`);
+    "#;
+    let out = run("held-out-reach", &source);
+    assert_eq!(value(&out, "reach"), 45.0, "{out}");
+    assert_eq!(value(&out, "points"), 45.0, "{out}");
+    assert!(
+        out.contains("late=true"),
+        "a late failure is compared, not failed: {out}"
+    );
+    assert!(out.contains("cut_by=blew up at 45"), "{out}");
+    assert!(
+        out.contains("early=the base on the unseen specimens: blew up at 20"),
+        "an early failure stays failed and is named: {out}"
+    );
+    assert!(out.contains("same=true"), "{out}");
 }
 
 #[test]
@@ -183,6 +230,20 @@ fn a_refit_base_takes_over_an_effect_with_the_modulus_its_physics_implies() {
         );
         assert!(refit <= q && refit > floor, "{effect}: {}", run.stdout);
     }
+}
+
+/// rᵀΣ⁻¹r for Σ = diag(v) + s²·μμᵀ over the first r.len() points, Σ built and solved explicitly.
+fn explicit_square(v: &[f64], mu: &[f64], s2: f64, r: &[f64]) -> f64 {
+    let n = r.len();
+    let m: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| s2 * mu[i] * mu[j] + if i == j { v[i] } else { 0.0 })
+                .collect()
+        })
+        .collect();
+    let x = solve(m, r.to_vec());
+    r.iter().zip(&x).map(|(a, b)| a * b).sum()
 }
 
 /// Σ x = r by Gaussian elimination with partial pivoting.

@@ -1,7 +1,11 @@
 //! The single-particle compression rig (rigs.md "SPT") on a small LF agglomerate: the curve and
 //! derived results are consistent, and the test is quasi-static — halving the plate speed moves
-//! the breakage force by less than 5 %. CI-sized: D = 1 mm (≈ 40 primaries).
+//! the breakage force by less than 5 %. CI-sized: D = 1 mm (≈ 40 primaries). And a run of a batch
+//! that blows up part-way still gives its curve up to the failure.
 
+mod cli;
+
+use cli::{scratch, script};
 use dembpm_solver::agglomerate::{generate_lf, LfParams};
 use dembpm_solver::effects::Effects;
 use dembpm_solver::rig::spt::{SptConfig, SptResult, SptRun};
@@ -66,4 +70,47 @@ fn a_run_samples_the_same_alone_and_in_a_batch() {
     let alone = run(&[0.4]);
     let batched = run(&[0.4, 0.3]);
     assert_eq!(alone[0].samples, batched[0].samples);
+}
+
+#[test]
+fn a_failed_run_of_a_batch_keeps_its_curve_up_to_the_failure() {
+    // A time step at a quarter of the critical one blows this 0.8 mm agglomerate up within a few
+    // samples; the same run told to stop before that point must have sampled exactly the same.
+    let source = r#"
+        import "lf" as lf;
+        let r = lf::rig();
+        r.diameter = 0.8 * mm;
+        r.primary_diameter = 0.25 * mm;
+        r.max_displacement = 0.6 * mm;
+        r.speed = 1.6;
+        r.sample_spacing = 0.25 * um;
+        r.dt_safety = 0.25;
+        let failed = run_spt_batch([lf::spt_options(lf::parameters(), r)])[0];
+        if !("error" in failed) { throw "the run did not blow up"; }
+        let c = failed.curve;
+        if c.len < 3 { throw `only ${c.len} samples before the failure`; }
+        r.max_displacement = 0.5 * (c.x[c.len - 2] + c.x[c.len - 1]);
+        let short = run_spt_batch([lf::spt_options(lf::parameters(), r)])[0];
+        if "error" in short { throw `the shorter run failed: ${short.error}`; }
+        print(`failed=${c.len} short=${short.curve.len}`);
+        for i in 0..short.curve.len {
+            if short.curve.x[i] != c.x[i] || short.curve.y[i] != c.y[i] {
+                throw `sample ${i}: (${c.x[i]}, ${c.y[i]}) against (${short.curve.x[i]}, ${short.curve.y[i]}) stopped early`;
+            }
+        }
+    "#;
+    let dir = scratch("spt-failed-curve");
+    let run = script(&dir, "failed.rhai", source, &["--backend", "cpu"]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let count = |key: &str| -> usize {
+        run.stdout
+            .split_whitespace()
+            .find_map(|w| w.strip_prefix(&format!("{key}=")))
+            .unwrap_or_else(|| panic!("no {key} in {}", run.stdout))
+            .parse()
+            .unwrap()
+    };
+    // The shorter run stops at its first sample past its travel: the failed run's last sample
+    // or the one before, so that nearly every sample of the failure was compared.
+    assert!(count("short") + 1 >= count("failed"), "{}", run.stdout);
 }

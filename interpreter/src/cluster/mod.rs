@@ -11,7 +11,7 @@
 mod ranks;
 
 use crate::backend::BackendKind;
-use dembpm_solver::rig::spt::{SptResult, SptRun};
+use dembpm_solver::rig::spt::{SptOutcome, SptRun};
 use dembpm_solver::SolverError;
 use serde::{Deserialize, Serialize};
 
@@ -39,7 +39,7 @@ pub struct RankPlace {
 }
 
 /// The results of a batch, one per run, as `solve` gives them.
-pub type BatchResults = Result<Vec<Result<SptResult, SolverError>>, SolverError>;
+pub type BatchResults = Result<Vec<SptOutcome>, SolverError>;
 
 /// Joins the job the process was launched into, if any; ranks other than 0 serve here until
 /// rank 0 finishes. Call once, before any thread pool or backend exists.

@@ -8,7 +8,7 @@ use super::{BatchResults, RankPlace, Role};
 use crate::api::rig::spt::solve;
 use crate::backend::{self, BackendKind};
 use crate::errors::internal_error;
-use dembpm_solver::rig::spt::{SptResult, SptRun};
+use dembpm_solver::rig::spt::{SptOutcome, SptRun};
 use dembpm_solver::SolverError;
 use mpi::environment::Universe;
 use mpi::topology::{Communicator, SimpleCommunicator};
@@ -32,7 +32,7 @@ enum Request {
 
 #[derive(Serialize, Deserialize)]
 enum Reply {
-    Batch(Vec<Result<SptResult, SolverError>>),
+    Batch(Vec<SptOutcome>),
     /// The share could not run at all (no backend, a panic): the reason.
     Failed(String),
     Place(RankPlace),
@@ -277,7 +277,7 @@ fn spread_over(
         "between batches; the last one dealt out, batch {batch} ({n} runs over {ranks} ranks), had finished"
     ));
     // Deal the results back: the j-th result of rank r is run r + j·ranks.
-    let mut dealt: Vec<std::vec::IntoIter<Result<SptResult, SolverError>>> = Vec::new();
+    let mut dealt: Vec<std::vec::IntoIter<SptOutcome>> = Vec::new();
     for answer in answers {
         dealt.push(answer?.into_iter());
     }

@@ -161,6 +161,23 @@ pub struct SptResult {
     pub warnings: Vec<String>,
 }
 
+/// A run that failed (a blow-up, a run past its limits): why, and its samples up to the failure,
+/// so that a comparison can still use the travel it reached.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SptFailure {
+    pub error: SolverError,
+    pub samples: Vec<SptSample>,
+}
+
+impl std::fmt::Display for SptFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.error.fmt(f)
+    }
+}
+
+/// What one run of a batch gives: its result, or its failure.
+pub type SptOutcome = Result<SptResult, SptFailure>;
+
 /// A running SPT: the scene plus what the rig tracks between samples.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SptRun {
@@ -360,6 +377,17 @@ impl SptRun {
     }
 
     /// The derived results of rigs.md from the samples so far.
+    /// The outcome of this run once `run_batch` gave it `status`.
+    pub fn outcome(&self, status: Result<(), SolverError>) -> SptOutcome {
+        match status {
+            Ok(()) => Ok(self.result()),
+            Err(error) => Err(SptFailure {
+                error,
+                samples: self.samples.clone(),
+            }),
+        }
+    }
+
     pub fn result(&self) -> SptResult {
         let s = &self.samples;
         let (k_peak, peak) = breakage_peak(s, self.config.break_drop);

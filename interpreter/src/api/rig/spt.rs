@@ -12,7 +12,9 @@ use crate::interrupt;
 use crate::options::{shown, OptionMap};
 use crate::progress::Progress;
 use dembpm_solver::output::csv::Table;
-use dembpm_solver::rig::spt::{run_batch, SptConfig, SptResult, SptRun, SptSample, StopReason};
+use dembpm_solver::rig::spt::{
+    run_batch, SptConfig, SptFailure, SptOutcome, SptResult, SptRun, SptSample, StopReason,
+};
 use dembpm_solver::scene::Scene;
 use dembpm_solver::SolverError;
 use rhai::plugin::*;
@@ -71,10 +73,7 @@ fn setup(ctx: &NativeCallContext, opts: &Map) -> ScriptResult<Setup> {
     })
 }
 
-fn run_all(
-    ctx: &NativeCallContext,
-    mut setups: Vec<Setup>,
-) -> ScriptResult<Vec<Result<SptResult, SolverError>>> {
+fn run_all(ctx: &NativeCallContext, mut setups: Vec<Setup>) -> ScriptResult<Vec<SptOutcome>> {
     let kind = setups.first().map_or(RunContext::of(ctx).backend, |s| s.backend);
     if setups.iter().any(|s| s.backend != kind) {
         return Err(script_error(
@@ -150,7 +149,7 @@ pub fn solve(
     runs: &mut [SptRun],
     mut frames: Option<&mut FrameHook>,
     report: &mut dyn FnMut(usize, f64),
-) -> Result<Vec<Result<SptResult, SolverError>>, SolverError> {
+) -> Result<Vec<SptOutcome>, SolverError> {
     backend::with(kind, |backend| {
         let mut advance = |scenes: &mut [Scene], steps: u64| {
             let mut results = backend::advance_each(backend, scenes, steps);
@@ -164,18 +163,14 @@ pub fn solve(
         let status = run_batch(runs, &mut advance, report);
         // Stopped runs are not failed ones: the whole batch ends with the interruption.
         interrupt::check()?;
-        Ok(runs
-            .iter()
-            .zip(status)
-            .map(|(r, s)| s.map(|()| r.result()))
-            .collect())
+        Ok(runs.iter().zip(status).map(|(r, s)| r.outcome(s)).collect())
     })
 }
 
 /// A curve of the samples against the displacement since first contact.
-fn samples_curve(r: &SptResult, y: impl Fn(&SptSample) -> f64, y_name: &str) -> Dynamic {
-    let x = r.samples.iter().map(|s| s.displacement).collect();
-    curve_of(x, r.samples.iter().map(y).collect(), "displacement_m", y_name)
+fn samples_curve(samples: &[SptSample], y: impl Fn(&SptSample) -> f64, y_name: &str) -> Dynamic {
+    let x = samples.iter().map(|s| s.displacement).collect();
+    curve_of(x, samples.iter().map(y).collect(), "displacement_m", y_name)
 }
 
 fn result_map(r: &SptResult) -> Map {
@@ -183,11 +178,14 @@ fn result_map(r: &SptResult) -> Map {
     let mut put = |k: &str, v: Dynamic| {
         m.insert(k.into(), v);
     };
-    put("curve", samples_curve(r, |s| s.force, "force_N"));
-    put("bottom_curve", samples_curve(r, |s| s.bottom_force, "force_N"));
+    put("curve", samples_curve(&r.samples, |s| s.force, "force_N"));
+    put(
+        "bottom_curve",
+        samples_curve(&r.samples, |s| s.bottom_force, "force_N"),
+    );
     put(
         "intact_bonds",
-        samples_curve(r, |s| s.intact_bonds as f64, "intact_bonds"),
+        samples_curve(&r.samples, |s| s.intact_bonds as f64, "intact_bonds"),
     );
     put("breakage_force", r.breakage_force.into());
     put("breakage_displacement", r.breakage_displacement.into());
@@ -220,9 +218,11 @@ fn result_map(r: &SptResult) -> Map {
     m
 }
 
-fn error_map(e: &SolverError) -> Map {
+/// A failed run of a batch: its message, and the force curve up to the failure.
+fn failure_map(f: &SptFailure) -> Map {
     let mut m = Map::new();
-    m.insert("error".into(), e.to_string().into());
+    m.insert("error".into(), f.error.to_string().into());
+    m.insert("curve".into(), samples_curve(&f.samples, |s| s.force, "force_N"));
     m
 }
 
@@ -234,7 +234,7 @@ pub mod functions {
     pub fn run_spt(ctx: NativeCallContext, opts: Map) -> ScriptResult<Map> {
         let setups = vec![setup(&ctx, &opts)?];
         let result = run_all(&ctx, setups)?.pop().expect("one run in, one result out");
-        result.map(|r| result_map(&r)).or_script()
+        result.map(|r| result_map(&r)).map_err(|f| f.error).or_script()
     }
 
     #[rhai_fn(return_raw)]
@@ -256,7 +256,7 @@ pub mod functions {
         let results = run_all(&ctx, setups)?;
         Ok(results
             .iter()
-            .map(|r| Dynamic::from(r.as_ref().map_or_else(error_map, result_map)))
+            .map(|r| Dynamic::from(r.as_ref().map_or_else(failure_map, result_map)))
             .collect())
     }
 }
