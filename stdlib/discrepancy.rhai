@@ -929,24 +929,31 @@ private fn conditions(problem) {
 // The measurement that tells two fitted effects a and b apart best: each condition simulated with
 // both, their difference against the scatter of the mean of as many replicates as the first group
 // has (named only where it reaches twice that scatter); the measured conditions for comparison.
-private fn separating(simulate_at, problem, a, b) {
+// Where a simulation failed part-way (a longer travel runs into the blow-ups of large overlaps),
+// the two are compared over the travel both reached, if that is at least the fraction `least` of
+// it, and the option says how far that was.
+private fn separating(simulate_at, problem, a, b, least) {
     let first = problem.groups[0];
     let sigma = rms_of(first.sd, 0, first.sd.len()) / sqrt(first.m.to_float());
     let difference = |p, sa, sb| {
         let ss = 0.0;
         let n = 0;
         for g in 0..p.groups.len() {
-            for i in 0..p.groups[g].grid.len() { ss += (sa.curves[g][i] - sb.curves[g][i]) ** 2; n += 1; }
+            for i in 0..sa.curves[g].len().min(sb.curves[g].len()) { ss += (sa.curves[g][i] - sb.curves[g][i]) ** 2; n += 1; }
         }
         sqrt(ss / n.to_float())
     };
     let now = difference.call(problem, a.sim, b.sim);
     let options = [];
     for c in conditions(problem) {
-        let sims = simulate_at.call(c.problem, [a.model, b.model]);
+        let both = simulate_at.call(c.problem, [a.model, b.model]);
+        let reach = gf::common_reach(c.problem, both, least);
+        let sims = both.map(|s| gf::upto(s, reach));
         if sims[0].error != "" || sims[1].error != "" { continue; }
         let d = difference.call(c.problem, sims[0], sims[1]);
-        options.push(#{ measurement: c.what, difference: d, ratio: if sigma > 0.0 { d / sigma } else { 0.0 } });
+        let option = #{ measurement: c.what, difference: d, ratio: if sigma > 0.0 { d / sigma } else { 0.0 } };
+        if sims.some(|s| (s.cut_by ?? "") != "") { option.reached = c.problem.groups[0].grid[reach[0] - 1]; }
+        options.push(option);
     }
     options.sort(|x, y| if x.ratio > y.ratio { -1 } else if x.ratio < y.ratio { 1 } else { 0 });
     // A measurement separates them only where the fits differ by twice the scatter of the mean.
@@ -1121,7 +1128,7 @@ fn run(dir, opts) {
                         else { second.score.bic - best.score.bic < 2.0 };
             if alike {
                 ambiguous_with = [second.effect];
-                separating_measurement = separating(simulate_at, problem, best.fit, second.fit);
+                separating_measurement = separating(simulate_at, problem, best.fit, second.fit, o.least_reach);
             }
         }
     }
