@@ -74,7 +74,12 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
                     let dist = dist2.sqrt();
                     let n = d * (1.0 / dist);
                     let overlap = reach - dist;
-                    peak = peak.max(overlap / r_i.min(radius[j]));
+                    // Divided only where it may be a new largest ratio (rarely, once the block's
+                    // largest is known).
+                    let r_min = r_i.min(radius[j]);
+                    if overlap > peak * r_min {
+                        peak = peak.max(overlap / r_min);
+                    }
                     let (arm_i, arm_j) = (r_i - 0.5 * overlap, radius[j] - 0.5 * overlap);
                     let c = constants[material[i].index() * n_mat + material[j].index()]
                         .as_ref()
