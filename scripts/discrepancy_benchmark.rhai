@@ -118,7 +118,9 @@ let rate = |list, test| if list.len() == 0 { 0.0 } else { list.filter(test).len(
 let reductions = with_effect.filter(|r| r.named == r.effect && r.beyond_before > 0.0)
                             .map(|r| 1.0 - r.beyond_after / r.beyond_before);
 reductions.sort();
-let median = if reductions.len() == 0 { () } else { reductions[reductions.len() / 2] };
+let k = reductions.len();
+let median = if k == 0 { () } else if k % 2 == 1 { reductions[k / 2] }
+             else { 0.5 * (reductions[k / 2 - 1] + reductions[k / 2]) };
 let summary = #{
     cases: results.len(), failed: failures.map(|r| #{ effect: r.effect, level: r.level, seed: r.seed, error: r.error }),
     effect_cases: with_effect.len(), null_cases: without.len(),
