@@ -1059,10 +1059,11 @@ fn run(dir, opts) {
         held_travel.push(if held_reach[g] > 0 { grid[held_reach[g] - 1] } else { 0.0 });
     }
     if cut_notes.len() > 0 {
-        let parts = [];
+        let parts = "";
         for g in 0..held_travel.len() {
             let grid = problem.groups[g].grid;
-            parts.push(`${held_travel[g] / mm} of ${grid[grid.len() - 1] / mm} mm`);
+            if parts != "" { parts += ", "; }
+            parts += `${in_mm(held_travel[g])} of ${in_mm(grid[grid.len() - 1])} mm`;
         }
         cut_notes.insert(0, `held-out comparisons over the travel every unseen simulation reached (per group: ${parts}):`);
     }
