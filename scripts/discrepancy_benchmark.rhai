@@ -16,7 +16,9 @@
 // 0,1,2), seeds (per effect and level; 2), nulls (12), first_seed (1); the small case's settings
 // may be changed: replicates, max_displacement [mm], speeds (m/s, comma separated) (the data),
 // specimens, particles, iterations, base_evaluations, scan, effect_evaluations, points (the
-// workflow), dt_safety (both: 0.1).
+// workflow), dt_safety (both: 0.1). With `--set finished_only=true` it runs no case and summarises
+// the ones already finished in OUT (a long draw read before it ends; the summary says how many of
+// the draw's cases it covers).
 
 import "discrepancy" as d;
 
@@ -41,6 +43,7 @@ for key in ["specimens", "particles", "iterations", "base_evaluations", "scan", 
 }
 small.workflow.points = arg("points", d::workflow_defaults().points);
 let magnitudes = d::magnitudes();
+let finished_only = arg("finished_only", false);
 
 let cases = [];
 for e in effects {
@@ -58,6 +61,7 @@ for n in 0..cases.len() {
         results.push(read_json(file));
         continue;
     }
+    if finished_only { continue; }
     print(`case ${n + 1}/${cases.len()}: ${c.effect} level ${c.level} seed ${c.seed}`);
     let folder = out(`cases/${n}`);
     let data = small.data;
@@ -122,7 +126,7 @@ let k = reductions.len();
 let median = if k == 0 { () } else if k % 2 == 1 { reductions[k / 2] }
              else { 0.5 * (reductions[k / 2 - 1] + reductions[k / 2]) };
 let summary = #{
-    cases: results.len(), failed: failures.map(|r| #{ effect: r.effect, level: r.level, seed: r.seed, error: r.error }),
+    planned: cases.len(), cases: results.len(), failed: failures.map(|r| #{ effect: r.effect, level: r.level, seed: r.seed, error: r.error }),
     effect_cases: with_effect.len(), null_cases: without.len(),
     top1: rate.call(with_effect, |r| r.named == r.effect),
     top2: rate.call(with_effect, |r| r.top2.contains(r.effect)),
@@ -139,6 +143,7 @@ let md = ["| hidden \\ named | " + columns.reduce(|a, c| a + c + " | ", ""),
 for row in rows { md.push("| " + row.reduce(|a, v| a + `${v} | `, "")); }
 md.push("");
 for f in failures { md.push(`- failed: ${f.effect} level ${f.level} seed ${f.seed}: ${f.error}`); }
+md.push(`${results.len() + failures.len()} of the draw's ${cases.len()} cases finished.`);
 md.push(`top-1 ${summary.top1}, top-2 ${summary.top2}, "none" on effect data ${summary.none_on_effect_data}, false discoveries on null data ${summary.false_discoveries}, median reduction of the gap beyond the noise ${summary.median_gap_reduction}; ${summary.simulations} simulations, ${summary.seconds} s.`);
 write_text(out("summary.md"), md.reduce(|a, l| a + l + "\n", ""));
 print(md.reduce(|a, l| a + l + "\n", ""));

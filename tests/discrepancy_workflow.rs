@@ -314,6 +314,21 @@ fn the_benchmark_writes_its_confusion_table_and_resumes_finished_cases() {
     assert_eq!(again.code, 0, "{}", again.all());
     assert!(!again.stdout.contains("case 1/2"), "{}", again.stdout);
     assert_eq!(json(&dir.join("out/summary.json")), summary);
+    // Read before it ends: the summary of the finished cases alone, running none.
+    std::fs::remove_file(dir.join("out/case_1.json")).unwrap();
+    let partial = [&args[..], &["--set", "finished_only=true"]].concat();
+    let read = dembpm(&partial, &dir, "");
+    assert_eq!(read.code, 0, "{}", read.all());
+    assert!(!read.stdout.contains("case 2/2"), "{}", read.stdout);
+    assert!(
+        read.stdout.contains("1 of the draw's 2 cases finished"),
+        "{}",
+        read.stdout
+    );
+    let partial = json(&dir.join("out/summary.json"));
+    assert_eq!(partial["cases"], 1, "{partial}");
+    assert_eq!(partial["planned"], 2, "{partial}");
+    assert_eq!(partial["null_cases"], 0, "{partial}");
 }
 
 /// Two effects that fit alike: the same effect listed twice fits identically, and with every effect
