@@ -28,7 +28,10 @@ fn parameters() {
         friction_particles: 0.9,
         friction_plate: 0.8,
         restitution: 0.5,
-        bond_diameter_ratio: 0.8
+        bond_diameter_ratio: 0.8,
+        // the contact pressure at which primaries yield, against each other and the plates
+        // (Thornton's limit, the interaction's yield_pressure); 0: plain Hertz at any overlap
+        contact_yield_pressure: 0.0
     }
 }
 
@@ -83,10 +86,12 @@ fn spt_options(p, r) {
     // Structural steel plates (docs/parameters.md).
     let steel = material("steel", #{ density: 7850.0, youngs: 210.0e9, poisson: 0.3 });
     let s = scene(#{ seed: r.seed });
-    made_from(["restitution", "friction_particles"], || s.interaction(poraver, poraver,
-              #{ restitution: p.restitution, sliding_friction: p.friction_particles }));
-    made_from(["restitution", "friction_plate"], || s.interaction(poraver, steel,
-              #{ restitution: p.restitution, sliding_friction: p.friction_plate }));
+    made_from(["restitution", "friction_particles", "contact_yield_pressure"], || s.interaction(poraver, poraver,
+              #{ restitution: p.restitution, sliding_friction: p.friction_particles,
+                 yield_pressure: p.contact_yield_pressure }));
+    made_from(["restitution", "friction_plate", "contact_yield_pressure"], || s.interaction(poraver, steel,
+              #{ restitution: p.restitution, sliding_friction: p.friction_plate,
+                 yield_pressure: p.contact_yield_pressure }));
     let bm = made_from(["youngs", "poisson", "breakage_strain", "yield_fraction", "compression_ratio",
                         "shear_yield_fraction", "weakening"], || bond(p));
     let agg = made_from(["diameter", "primary_diameter", "bond_diameter_ratio", "seed"],

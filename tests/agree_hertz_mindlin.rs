@@ -1,5 +1,8 @@
 //! hertz_mindlin.rs against shaders/model/hertz_mindlin.wgsl; gates and the skip rule:
-//! agree_support.
+//! agree_support. Where the normal force is a small difference of the spring and the damping
+//! (F_el/|F_n| = κ > 10) it carries their f32 errors times κ, and so do the friction and the
+//! torques: the gate of such a case is κ/10 times the common one. The yielding cases (Thornton's
+//! spring) are drawn as plain ones, then given a yield pressure and a δ_max.
 
 mod agree_support;
 mod gpu_support;
@@ -8,20 +11,23 @@ use agree_support::{device, log_uniform, r32, rel, v32, worst_of, GATE, RANDOM_C
 use dembpm_solver::gpu::layout::PairConstants as PairConstants32;
 use dembpm_solver::gpu::layout::{from_v3, v3};
 use dembpm_solver::gpu::probe;
-use dembpm_solver::model::hertz_mindlin::{hertz_mindlin, ContactInput, ContactOutput};
+use dembpm_solver::model::hertz_mindlin::{hertz_mindlin, normal_spring, ContactInput, ContactOutput};
 use dembpm_solver::probe_record;
 use dembpm_solver::scene::PairConstants;
 use dembpm_solver::DVec3;
 use dembpm_tests::rng::SplitMix64;
 
-/// Random cases with adhesion, after the others.
+/// Random cases with adhesion, then with yield, after the others.
 const ADHESION_CASES: usize = 1500;
+const PLASTIC_CASES: usize = 1500;
 
 #[derive(Clone, Copy)]
 struct HmCase {
     c: PairConstants,
     inp: ContactInput,
     xi: DVec3,
+    /// δ_max of the last step (0: a new contact, or one that cannot yield).
+    max_overlap: f64,
     dt: f64,
     attractive: bool,
     /// F_ad of an adhering pair (0: none).
@@ -41,6 +47,7 @@ probe_record! {
         m_star: f32,
         inertia: [f32; 2],
         xi: [f32; 3],
+        max_overlap: f32,
         dt: f32,
         attractive: u32,
         adhesion: f32,
@@ -53,14 +60,15 @@ probe_record! {
         torque_on_i: [f32; 3],
         torque_on_j: [f32; 3],
         tangential: [f32; 3],
+        max_overlap: f32,
     }
 }
 
 const HM_PROBE: &str = r#"
 fn probe(i: ProbeIn) -> ProbeOut {
     let inp = ContactInput(v3(i.n), i.overlap, i.arm_i, i.arm_j, v3(i.v_rel), v3(i.omega_rel), i.r_star, i.m_star, vec2<f32>(i.inertia[0], i.inertia[1]));
-    let out = hertz_mindlin(i.c, inp, v3(i.xi), i.dt, i.attractive, i.adhesion);
-    return ProbeOut(a3(out.force_on_j), a3(out.torque_on_i), a3(out.torque_on_j), a3(out.tangential));
+    let out = hertz_mindlin(i.c, inp, v3(i.xi), i.max_overlap, i.dt, i.attractive, i.adhesion);
+    return ProbeOut(a3(out.force_on_j), a3(out.torque_on_i), a3(out.torque_on_j), a3(out.tangential), out.max_overlap);
 }
 "#;
 
@@ -75,6 +83,8 @@ impl HmCase {
             &mut c.mu_s,
             &mut c.mu_r,
             &mut c.tangential_ratio,
+            &mut c.yield_pressure,
+            &mut c.yield_ratio,
         ] {
             *x = r32(*x);
         }
@@ -93,6 +103,7 @@ impl HmCase {
         }
         i.inertia = i.inertia.map(r32);
         self.xi = v32(self.xi);
+        self.max_overlap = r32(self.max_overlap);
         self.dt = r32(self.dt);
         self.adhesion = r32(self.adhesion);
         self
@@ -113,6 +124,7 @@ impl HmCase {
             // An infinite inertia (a wall) goes to the shader as F32_MAX, as the wall pass sends it.
             inertia: i.inertia.map(|x| x.min(f32::MAX as f64) as f32),
             xi: v3(self.xi),
+            max_overlap: self.max_overlap as f32,
             dt: self.dt as f32,
             attractive: self.attractive as u32,
             adhesion: self.adhesion as f32,
@@ -124,13 +136,24 @@ impl HmCase {
             &self.c,
             &self.inp,
             self.xi,
+            self.max_overlap,
             self.dt,
             self.attractive,
             self.adhesion,
         )
     }
 
-    /// True if nudging the friction or the normal velocity by 1e-4 switches a branch.
+    /// F_el/|F_n|: how much the normal force F_n = F_el − γ_n v_n (before the adhesion) is a
+    /// difference of the spring and the damping. F_n then carries their f32 errors times this, and
+    /// so do the Coulomb limit, the sliding force and the torques it makes.
+    fn cancellation(&self) -> f64 {
+        let f_el = normal_spring(&self.c, self.inp.r_star, self.inp.overlap, self.max_overlap).force;
+        let f_n = self.run().force_on_j.dot(self.inp.n) + self.adhesion;
+        f_el / f_n.abs().max(f64::MIN_POSITIVE)
+    }
+
+    /// True if nudging the friction, the normal velocity or the overlap by 1e-4 switches a branch
+    /// (stick or slip, elastic or plastic, touching or let go on unloading).
     fn near_threshold(&self) -> bool {
         let base = self.run();
         let mut nudged = *self;
@@ -146,7 +169,11 @@ impl HmCase {
         let b = far(nudged);
         let mut slower = *self;
         slower.inp.v_rel *= 1.0 + 1e-4;
-        a || b || far(slower)
+        let mut deeper = *self;
+        deeper.inp.overlap *= 1.0 + 1e-4;
+        let mut shallower = *self;
+        shallower.inp.overlap *= 1.0 - 1e-4;
+        a || b || far(slower) || far(deeper) || far(shallower)
     }
 }
 
@@ -159,7 +186,17 @@ fn constants(e_star: f64, g_ratio: f64, beta: f64, mu_s: f64, mu_r: f64) -> Pair
         mu_s,
         mu_r,
         tangential_ratio: (4.0 * g_star / e_star).sqrt(),
+        yield_pressure: 0.0,
+        yield_ratio: 0.0,
     }
+}
+
+/// `case` made to yield at δ_y = `ratio`·δ: p_y from δ_y/R* = (π p_y / 2E*)².
+fn yielding(mut case: HmCase, ratio: f64) -> HmCase {
+    let c = &mut case.c;
+    c.yield_ratio = ratio * case.inp.overlap / case.inp.r_star;
+    c.yield_pressure = 2.0 * c.e_star / std::f64::consts::PI * c.yield_ratio.sqrt();
+    case
 }
 
 fn random_hm(rng: &mut SplitMix64) -> HmCase {
@@ -212,10 +249,21 @@ fn random_hm(rng: &mut SplitMix64) -> HmCase {
             ],
         },
         xi,
+        max_overlap: 0.0,
         dt,
         attractive: rng.uniform() < 0.3,
         adhesion: 0.0,
     }
+}
+
+/// `case` with a yield pressure that puts δ_y between a fiftieth and twice δ; half of them on
+/// first loading, half unloading from a δ_max up to 20 % deeper, some of which have let go.
+fn plastic(case: HmCase, rng: &mut SplitMix64) -> HmCase {
+    let mut case = yielding(case, log_uniform(rng, 0.02, 2.0));
+    if rng.uniform() < 0.5 {
+        case.max_overlap = case.inp.overlap * (1.0 + log_uniform(rng, 1e-3, 0.2));
+    }
+    case
 }
 
 /// `case` with an adhesion F_ad from a tenth to ten times its Hertz force F_el, drawn again where
@@ -255,6 +303,7 @@ fn edge_hm() -> Vec<HmCase> {
             inertia: [4e-12, 4e-12],
         },
         xi: DVec3::ZERO,
+        max_overlap: 0.0,
         dt: 1e-7,
         attractive: false,
         adhesion: 0.0,
@@ -311,6 +360,22 @@ fn edge_hm() -> Vec<HmCase> {
         c.inp.v_rel = DVec3::X * 50.0;
         c.attractive = true;
     });
+    // Yield: plastic loading, elastic below δ_y with a deeper δ_max kept, unloading from a deeper
+    // δ_max, let go (δ below δ_p), and the same with a spring and attraction.
+    let plastic = |ratio: f64, d_max: f64| {
+        let mut c = yielding(base, ratio);
+        c.max_overlap = d_max;
+        c
+    };
+    out.push(plastic(0.2, 0.0));
+    out.push(plastic(2.0, 1.5e-6));
+    out.push(plastic(0.2, 1.05e-6));
+    out.push(plastic(0.2, 2e-6));
+    let mut sticky = plastic(0.2, 1.05e-6);
+    sticky.xi = DVec3::new(0.0, 3e-8, 0.0);
+    sticky.inp.v_rel = DVec3::X * 50.0;
+    sticky.attractive = true;
+    out.push(sticky);
     out
 }
 
@@ -325,6 +390,10 @@ fn hertz_mindlin_agrees() {
     for _ in 0..ADHESION_CASES {
         let case = random_hm(&mut rng);
         cases.push(adhering(case, &mut rng));
+    }
+    for _ in 0..PLASTIC_CASES {
+        let case = random_hm(&mut rng);
+        cases.push(plastic(case, &mut rng));
     }
     let cases: Vec<HmCase> = cases.into_iter().map(HmCase::rounded).collect();
     let input: Vec<HmIn> = cases.iter().map(HmCase::record).collect();
@@ -344,13 +413,16 @@ fn hertz_mindlin_agrees() {
             rel(from_v3(got.torque_on_i), want.torque_on_i, 1e-3 * arm * f_scale),
             rel(from_v3(got.torque_on_j), want.torque_on_j, 1e-3 * arm * f_scale),
             rel(from_v3(got.tangential), want.tangential, 1e-3 * xi_scale),
+            (got.max_overlap as f64 - want.max_overlap).abs() / case.inp.overlap,
         ];
         let e = worst_of(&errs);
-        worst = worst.max(e);
-        assert!(e < GATE, "case {k}: errors {errs:?}\nRust {want:?}\nWGSL {got:?}");
+        // The gate grows with a cancellation of the normal force beyond tenfold.
+        let gate = GATE * (case.cancellation() / 10.0).max(1.0);
+        worst = worst.max(e / gate);
+        assert!(e < gate, "case {k}: errors {errs:?}\nRust {want:?}\nWGSL {got:?}");
     }
     println!(
-        "hertz_mindlin: {} cases, worst relative error {worst:.2e}, {skipped} near a threshold skipped",
+        "hertz_mindlin: {} cases, worst error {worst:.2} of its gate, {skipped} near a threshold skipped",
         cases.len()
     );
     assert!(

@@ -93,6 +93,9 @@ catalogue! {
     restitution_out_of_range:
         "let s = scene();\ns.interaction(glass, glass, #{ restitution: 1.5, sliding_friction: 0.3 });", []
         => ["`restitution`", "1.5"] at 4;
+    negative_yield_pressure:
+        "let s = scene();\ns.interaction(glass, glass, #{ restitution: 0.5, sliding_friction: 0.3,\n  yield_pressure: -2.0e6 });", []
+        => ["`yield_pressure`", "-2000000"] at 4;
     unset_time_step:
         "let s = scene();\nprint(s.dt);", []
         => ["`dt`", "set a time step"] at 4;

@@ -7,6 +7,7 @@
 // partners j > i, partners j < i, walls; the integration pass adds the bonds.
 //
 // A wall slot keeps the force on the wall and its moment for the wall sums (wall_sum.wgsl).
+// `overlaps` holds each contact's δ_max beside its slot (a wall candidate's at its first slot).
 
 @group(0) @binding(0) var<storage, read> control: Control;
 @group(0) @binding(1) var<storage, read> scenes: array<SceneParams>;
@@ -28,6 +29,7 @@
 @group(0) @binding(15) var<storage, read> bond_list: array<u32>;
 @group(0) @binding(16) var<storage, read> bonds: array<Bond>;
 @group(0) @binding(17) var<storage, read> chunk: Chunk;
+@group(0) @binding(18) var<storage, read_write> overlaps: array<f32>;
 
 // True if particle `local` of the chunk and q share an intact bond (the CPU's Bonds::bonded).
 fn bonded(local: u32, q: u32) -> bool {
@@ -83,6 +85,7 @@ fn pair(k: u32, me: Own, sc: SceneParams, sums: ptr<function, Sums>) {
     if dist2 >= reach * reach || (sc.bonded_contact == 0u && sc.bond_count > 0u && bonded(me.local, j)) {
         // Not touching: the history of this contact is deleted.
         slots[k] = vec4<u32>(j, 0u, 0u, 0u);
+        overlaps[k] = 0.0;
         return;
     }
     let dist = sqrt(dist2);
@@ -110,8 +113,9 @@ fn pair(k: u32, me: Own, sc: SceneParams, sums: ptr<function, Sums>) {
     if sc.adhesion > 0.0 && sc.bond_count > 0u && broken_bond(me.local, j) {
         f_ad = sc.adhesion;
     }
-    let out = hertz_mindlin(c, inp, bitcast<vec3<f32>>(s.yzw), sc.gravity.w, sc.attractive, f_ad);
+    let out = hertz_mindlin(c, inp, bitcast<vec3<f32>>(s.yzw), overlaps[k], sc.gravity.w, sc.attractive, f_ad);
     slots[k] = vec4<u32>(j | SLOT_TOUCH, bitcast<vec3<u32>>(out.tangential));
+    overlaps[k] = out.max_overlap;
     (*sums).f -= out.force_on_j;
     (*sums).t += out.torque_on_i;
     (*sums).peak = max((*sums).peak, overlap / min(pi.radius, pj.radius));
@@ -134,6 +138,7 @@ fn wall(k: u32, me: Own, sc: SceneParams, sums: ptr<function, Sums>) {
         slots[k] = vec4<u32>(code, 0u, 0u, 0u);
         slots[k + 1u] = vec4<u32>(0u);
         slots[k + 2u] = vec4<u32>(0u);
+        overlaps[k] = 0.0;
         return;
     }
     let arm = p.radius - 0.5 * t.overlap;
@@ -149,9 +154,10 @@ fn wall(k: u32, me: Own, sc: SceneParams, sums: ptr<function, Sums>) {
     inp.m_star = p.mass;
     inp.inertia = vec2<f32>(p.inertia, F32_MAX);
     // Walls never adhere.
-    let out = hertz_mindlin(c, inp, bitcast<vec3<f32>>(s.yzw), sc.gravity.w, sc.attractive, 0.0);
+    let out = hertz_mindlin(c, inp, bitcast<vec3<f32>>(s.yzw), overlaps[k], sc.gravity.w, sc.attractive, 0.0);
     let ratio = t.overlap / p.radius;
     slots[k] = vec4<u32>(code | SLOT_TOUCH, bitcast<vec3<u32>>(out.tangential));
+    overlaps[k] = out.max_overlap;
     slots[k + 1u] = bitcast<vec4<u32>>(vec4<f32>(out.force_on_j, ratio));
     slots[k + 2u] = bitcast<vec4<u32>>(vec4<f32>(cross(rel + arm * t.n, out.force_on_j), 0.0));
     (*sums).f -= out.force_on_j;

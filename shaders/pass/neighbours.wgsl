@@ -1,6 +1,7 @@
 // Neighbour lists on the device (physics.md §5): a hashed cell grid filled by counting sort, then
 // per particle a full Verlet list of its partners (both directions) and its wall candidates, with
-// the tangential history carried over by matching partners, as the CPU's rebuild does.
+// the history (ξ in the slot, δ_max in `overlaps` beside it) carried over by matching partners, as
+// the CPU's rebuild does.
 //
 // Cells are hashed into a table of power-of-two size with the scene index in the key, so batched
 // scenes share one table yet never see each other, and no bounding box (which would need a
@@ -35,6 +36,8 @@
 // live slots of each chunk
 @group(0) @binding(16) var<storage, read_write> chunk_slots: array<u32>;
 @group(0) @binding(17) var<storage, read> chunk: Chunk;
+@group(0) @binding(18) var<storage, read_write> overlaps: array<f32>;
+@group(0) @binding(19) var<storage, read_write> overlap_scratch: array<f32>;
 
 fn grid_point(i: u32) -> GridPoint {
     return grid_point_of(pos[i]);
@@ -286,12 +289,17 @@ fn fill(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         if wall_candidate(walls[w], i) {
             let old = old_wall_slot(a0, a1, w);
             var xi = vec3<u32>(0u);
+            var d_max = 0.0;
             if old != NONE {
                 xi = slots[old].yzw;
+                d_max = overlaps[old];
             }
             slot_scratch[k] = vec4<u32>(SLOT_WALL | w, xi);
             slot_scratch[k + 1u] = vec4<u32>(0u);
             slot_scratch[k + 2u] = vec4<u32>(0u);
+            overlap_scratch[k] = d_max;
+            overlap_scratch[k + 1u] = 0.0;
+            overlap_scratch[k + 2u] = 0.0;
             k += WALL_SLOTS;
         }
     }
@@ -317,8 +325,10 @@ fn fill(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         while a < a1 && partner_key(slot_index(slots[a]), i) < partner_key(j, i) {
             a++;
         }
+        overlap_scratch[m] = 0.0;
         if a < a1 && slot_index(slots[a]) == j {
             slot_scratch[m] = vec4<u32>(j, slots[a].yzw);
+            overlap_scratch[m] = overlaps[a];
         }
     }
 }
@@ -336,6 +346,7 @@ fn commit(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
     let b1 = new_offsets[i + 1u] - base;
     for (var k = b0; k < b1; k++) {
         slots[k] = slot_scratch[k];
+        overlaps[k] = overlap_scratch[k];
     }
     offsets[chunk.csr + local] = b0;
     if local + 1u == chunk.count {

@@ -15,7 +15,7 @@ use std::path::Path;
 const MAGIC: &[u8; 8] = b"DEMBPMCK";
 
 /// Raised whenever the layout of the file or of a checkpointed type changes.
-pub const FORMAT: u32 = 1;
+pub const FORMAT: u32 = 2;
 
 /// The program that writes and reads checkpoints: serde's layout of the state may change between
 /// versions, so a file is read only by the version that wrote it.

@@ -82,13 +82,25 @@ fn text(s: &mut SceneRef) -> String {
     )
 }
 
-/// Reads `#{ restitution, sliding_friction, rolling_friction }`; rigs read their `contact` with it.
+/// Reads `#{ restitution, sliding_friction, rolling_friction, yield_pressure }`; rigs read their
+/// `contact` with it.
 pub fn read_interaction(engine: &rhai::Engine, what: &str, opts: &Map) -> ScriptResult<Interaction> {
-    let known = ["restitution", "sliding_friction", "rolling_friction"];
+    let known = [
+        "restitution",
+        "sliding_friction",
+        "rolling_friction",
+        "yield_pressure",
+    ];
     let o = OptionMap::new(engine, what, opts, &known)?;
     let restitution = o.number("restitution")?;
     let sliding = o.number("sliding_friction")?;
-    Interaction::new(restitution, sliding, o.number_or("rolling_friction", 0.0)?).or_script()
+    let (rolling, yield_pressure) = (
+        o.number_or("rolling_friction", 0.0)?,
+        o.number_or("yield_pressure", 0.0)?,
+    );
+    Interaction::new(restitution, sliding, rolling)
+        .and_then(|i| i.with_yield_pressure(yield_pressure))
+        .or_script()
 }
 
 fn interaction(

@@ -26,6 +26,7 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
     let mut blocks = Vec::with_capacity(p.force.len().div_ceil(BLOCK));
     let (mut f_j, mut t_j) = (&mut list.force_on_j[..], &mut list.torque_on_j[..]);
     let (mut xi, mut touching) = (&mut list.tangential[..], &mut list.touching[..]);
+    let mut d_max = &mut list.max_overlap[..];
     for (b, (force, torque)) in p
         .force
         .chunks_mut(BLOCK)
@@ -38,14 +39,15 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
         let (t_j_b, t_j_rest) = std::mem::take(&mut t_j).split_at_mut(len);
         let (xi_b, xi_rest) = std::mem::take(&mut xi).split_at_mut(len);
         let (touching_b, touching_rest) = std::mem::take(&mut touching).split_at_mut(len);
-        (f_j, t_j, xi, touching) = (f_j_rest, t_j_rest, xi_rest, touching_rest);
-        blocks.push((first, force, torque, f_j_b, t_j_b, xi_b, touching_b));
+        let (d_max_b, d_max_rest) = std::mem::take(&mut d_max).split_at_mut(len);
+        (f_j, t_j, xi, touching, d_max) = (f_j_rest, t_j_rest, xi_rest, touching_rest, d_max_rest);
+        blocks.push((first, force, torque, f_j_b, t_j_b, (xi_b, d_max_b), touching_b));
     }
     // Each block also returns its largest overlap ratio for the health check (a max: the same for
     // any thread count).
     let peak = blocks
         .into_par_iter()
-        .map(|(first, force, torque, f_j, t_j, xi, touching)| {
+        .map(|(first, force, torque, f_j, t_j, (xi, d_max), touching)| {
             let mut peak: f64 = 0.0;
             let base = offsets[first] as usize;
             for (di, (f_own, t_own)) in force.iter_mut().zip(torque.iter_mut()).enumerate() {
@@ -67,6 +69,7 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
                             f_j[s] = DVec3::ZERO;
                             t_j[s] = DVec3::ZERO;
                             xi[s] = DVec3::ZERO;
+                            d_max[s] = 0.0;
                             touching[s] = false;
                         }
                         continue;
@@ -100,10 +103,11 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
                     } else {
                         0.0
                     };
-                    let out = hertz_mindlin(c, &inp, xi[s], dt, attractive, f_ad);
+                    let out = hertz_mindlin(c, &inp, xi[s], d_max[s], dt, attractive, f_ad);
                     f_j[s] = out.force_on_j;
                     t_j[s] = out.torque_on_j;
                     xi[s] = out.tangential;
+                    d_max[s] = out.max_overlap;
                     touching[s] = true;
                     // In slot order, as the gather summed them before: the same bits (a slot
                     // that does not touch carries zero).

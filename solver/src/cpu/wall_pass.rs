@@ -36,16 +36,18 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
         .zip(list.moment_on_wall.par_iter_mut())
         .zip(list.torque_on_particle.par_iter_mut())
         .zip(list.tangential.par_iter_mut())
+        .zip(list.max_overlap.par_iter_mut())
         .zip(list.touching.par_iter_mut())
         .enumerate()
         .with_min_len(256)
-        .map(|(k, ((((f_w, m_w), t_p), xi), touching))| {
+        .map(|(k, (((((f_w, m_w), t_p), xi), d_max), touching))| {
             let (i, wall) = (pp[k] as usize, &walls[ww[k] as usize]);
             let Some(t) = touch(wall, p.position[i], p.radius[i]) else {
                 *f_w = DVec3::ZERO;
                 *m_w = DVec3::ZERO;
                 *t_p = DVec3::ZERO;
                 *xi = DVec3::ZERO;
+                *d_max = 0.0;
                 *touching = false;
                 return 0.0;
             };
@@ -72,11 +74,12 @@ pub fn run(scene: &mut Scene, constants: &[Option<PairConstants>], n_mat: usize,
                 inertia: [p.inertia[i], f64::INFINITY],
             };
             // Walls never adhere.
-            let out = hertz_mindlin(&c, &inp, *xi, dt, attractive, 0.0);
+            let out = hertz_mindlin(&c, &inp, *xi, *d_max, dt, attractive, 0.0);
             *f_w = out.force_on_j;
             *m_w = (p.position[i] + arm * t.n - wall.reference_point()).cross(out.force_on_j);
             *t_p = out.torque_on_i;
             *xi = out.tangential;
+            *d_max = out.max_overlap;
             *touching = true;
             t.overlap / p.radius[i]
         })

@@ -275,7 +275,8 @@ impl Effects {
                     inter.sliding_friction = w.friction;
                 }
                 let inter =
-                    Interaction::new(inter.restitution, inter.sliding_friction, inter.rolling_friction)?;
+                    Interaction::new(inter.restitution, inter.sliding_friction, inter.rolling_friction)?
+                        .with_yield_pressure(inter.yield_pressure)?;
                 scene.set_interaction(ma, mb, inter)?;
             }
         }

@@ -171,6 +171,8 @@ pub struct PairConstants {
     pub mu_s: f32,
     pub mu_r: f32,
     pub tangential_ratio: f32,
+    pub yield_pressure: f32,
+    pub yield_ratio: f32,
 }
 
 impl From<&crate::scene::PairConstants> for PairConstants {
@@ -182,6 +184,8 @@ impl From<&crate::scene::PairConstants> for PairConstants {
             mu_s: c.mu_s as f32,
             mu_r: c.mu_r as f32,
             tangential_ratio: c.tangential_ratio as f32,
+            yield_pressure: c.yield_pressure as f32,
+            yield_ratio: c.yield_ratio as f32,
         }
     }
 }
@@ -399,7 +403,9 @@ mod tests {
                 beta,
                 mu_s,
                 mu_r,
-                tangential_ratio
+                tangential_ratio,
+                yield_pressure,
+                yield_ratio
             }),
             fields!(Bond {
                 a,

@@ -14,8 +14,8 @@
 //! (ε₃₂ = 2⁻²⁴), so 5e-5 at the peak of a 0.1 m sphere that overlaps by 5e-4 of its radius and far
 //! less for grains. tests/gpu_validation.rs measures the errors against the CPU backend.
 //!
-//! Device memory (shaders/README.md "Memory"): about 126 B per particle, 32 B per contact
-//! candidate pair and 48 B per wall candidate (1.2 × the candidates at upload, more when a build
+//! Device memory (shaders/README.md "Memory"): about 126 B per particle, 40 B per contact
+//! candidate pair and 60 B per wall candidate (1.2 × the candidates at upload, more when a build
 //! needs them), 104 B per bond; `device_bytes` sums what is allocated. Arrays larger than the
 //! adapter binds at once are bound in chunks (pack.rs, `Plan`; shaders/README.md).
 

@@ -602,10 +602,19 @@ fn slot(code: u32, v: DVec3) -> [u32; 4] {
     [code, b[0], b[1], b[2]]
 }
 
-/// A chunk's slots (device order, layout.wgsl) and its CSR (count + 1 entries, local to its
-/// buffer), from the host lists.
-pub fn chunk_lists(scenes: &[&Scene], spans: &[Span], chunk: &Chunk) -> (Vec<[u32; 4]>, Vec<u32>) {
+/// A chunk's contact lists in device order (layout.wgsl).
+pub struct ChunkLists {
+    pub slots: Vec<[u32; 4]>,
+    /// δ_max beside each slot (a wall candidate's at its first slot).
+    pub overlaps: Vec<f32>,
+    /// CSR: count + 1 entries, local to the chunk's buffer.
+    pub offsets: Vec<u32>,
+}
+
+/// A chunk's lists from the host lists.
+pub fn chunk_lists(scenes: &[&Scene], spans: &[Span], chunk: &Chunk) -> ChunkLists {
     let mut slots = Vec::new();
+    let mut overlaps = Vec::new();
     let mut offsets = Vec::with_capacity(chunk.count as usize + 1);
     for (s, local) in scenes_in(spans, chunk_range(chunk)) {
         let (c, span) = (&scenes[s].contacts, &spans[s]);
@@ -619,9 +628,11 @@ pub fn chunk_lists(scenes: &[&Scene], spans: &[Span], chunk: &Chunk) -> (Vec<[u3
                 slots.push(slot(code, w.tangential[k]));
                 slots.push(slot(0, w.force_on_wall[k]));
                 slots.push(slot(0, w.moment_on_wall[k]));
+                overlaps.extend([w.max_overlap[k] as f32, 0.0, 0.0]);
             }
             for k in p.offsets[i] as usize..p.offsets[i + 1] as usize {
                 slots.push(slot((p.j[k] + pb) | touch(p.touching[k]), p.tangential[k]));
+                overlaps.push(p.max_overlap[k] as f32);
             }
             // The mirror image of the partner's spring, negated in f32 so the copies stay exact.
             for r in p.reverse_offsets[i] as usize..p.reverse_offsets[i + 1] as usize {
@@ -629,11 +640,16 @@ pub fn chunk_lists(scenes: &[&Scene], spans: &[Span], chunk: &Chunk) -> (Vec<[u3
                 let xi = v3(p.tangential[k]).map(|x| -x);
                 let b = bits3(xi);
                 slots.push([(p.i[k] + pb) | touch(p.touching[k]), b[0], b[1], b[2]]);
+                overlaps.push(p.max_overlap[k] as f32);
             }
         }
     }
     offsets.push(slots.len() as u32);
-    (slots, offsets)
+    ChunkLists {
+        slots,
+        overlaps,
+        offsets,
+    }
 }
 
 /// A chunk's run of `bond_list` (bond index within the chunk's window, BOND_SIDE_B for the b end)
@@ -759,9 +775,9 @@ impl ListBuilder {
         b
     }
 
-    /// Adds the next particle, local index `i`, from its device slots. Partners j < i are the
-    /// mirror copies of slots that the host keeps at j.
-    pub fn push(&mut self, span: &Span, i: usize, slots: &[[u32; 4]]) {
+    /// Adds the next particle, local index `i`, from its device slots and the δ_max beside them.
+    /// Partners j < i are the mirror copies of slots that the host keeps at j.
+    pub fn push(&mut self, span: &Span, i: usize, slots: &[[u32; 4]], overlaps: &[f32]) {
         let g = (span.particle_base + i) as u32;
         let v = |s: &[u32; 4]| from_v3(floats3([s[1], s[2], s[3]]));
         let mut k = 0;
@@ -770,6 +786,7 @@ impl ListBuilder {
             w.particle.push(i as u32);
             w.wall.push((slots[k][0] & SLOT_INDEX) - span.wall_base as u32);
             w.tangential.push(v(&slots[k]));
+            w.max_overlap.push(overlaps[k] as f64);
             w.touching.push(slots[k][0] & SLOT_TOUCH != 0);
             let f = floats3([slots[k + 1][0], slots[k + 1][1], slots[k + 1][2]]);
             let m = floats3([slots[k + 2][0], slots[k + 2][1], slots[k + 2][2]]);
@@ -778,13 +795,14 @@ impl ListBuilder {
             k += WALL_SLOTS as usize;
         }
         self.walls.offsets.push(self.walls.particle.len() as u32);
-        for s in &slots[k..] {
+        for (s, &d_max) in slots[k..].iter().zip(&overlaps[k..]) {
             let j = s[0] & SLOT_INDEX;
             if j > g {
                 let p = &mut self.pairs;
                 p.i.push(i as u32);
                 p.j.push(j - span.particle_base as u32);
                 p.tangential.push(v(s));
+                p.max_overlap.push(d_max as f64);
                 p.touching.push(s[0] & SLOT_TOUCH != 0);
             }
         }
@@ -962,9 +980,10 @@ mod tests {
             assert!(ch.bond_window % 256 == 0);
             assert!(p.windows[c] as u64 * WINDOW_ELEMENT <= limits.binding);
             next += ch.count;
-            let (slots, offsets) = chunk_lists(&refs, &spans, ch);
-            assert_eq!(slots.len(), p.live[c] as usize);
-            assert_eq!(offsets.len(), ch.count as usize + 1);
+            let lists = chunk_lists(&refs, &spans, ch);
+            assert_eq!(lists.slots.len(), p.live[c] as usize);
+            assert_eq!(lists.overlaps.len(), p.live[c] as usize);
+            assert_eq!(lists.offsets.len(), ch.count as usize + 1);
             let (list, _) = chunk_bond_list(&refs, &spans, ch);
             assert!(list.iter().all(|&e| ((e & !BOND_SIDE_B) as usize) < p.windows[c]));
         }
@@ -993,9 +1012,11 @@ mod tests {
         for k in 0..s.contacts.pairs.len() {
             s.contacts.pairs.tangential[k] = DVec3::new(k as f64, 0.5, -0.25) * 1e-6;
             s.contacts.pairs.touching[k] = k % 3 != 0;
+            s.contacts.pairs.max_overlap[k] = k as f64 * 1e-6;
         }
         for k in 0..s.contacts.walls.len() {
             s.contacts.walls.tangential[k] = DVec3::new(0.0, k as f64, 1.0) * 1e-7;
+            s.contacts.walls.max_overlap[k] = 1e-6 + k as f64 * 1e-7;
         }
         let refs = [&s];
         let spans = spans(&refs);
@@ -1011,14 +1032,11 @@ mod tests {
         .unwrap();
         let mut b = ListBuilder::new(40);
         for ch in &p.chunks {
-            let (slots, offsets) = chunk_lists(&refs, &spans, ch);
+            let lists = chunk_lists(&refs, &spans, ch);
             for local in 0..ch.count as usize {
                 let i = ch.first as usize + local;
-                b.push(
-                    &spans[0],
-                    i,
-                    &slots[offsets[local] as usize..offsets[local + 1] as usize],
-                );
+                let at = lists.offsets[local] as usize..lists.offsets[local + 1] as usize;
+                b.push(&spans[0], i, &lists.slots[at.clone()], &lists.overlaps[at]);
             }
         }
         let (pairs, walls) = b.finish(40);
@@ -1043,5 +1061,8 @@ mod tests {
             .iter()
             .map(f32_of)
             .eq(hw.tangential.iter().map(f32_of)));
+        let rounded = |d: &[f64]| d.iter().map(|&d| d as f32).collect::<Vec<_>>();
+        assert_eq!(rounded(&pairs.max_overlap), rounded(&hp.max_overlap));
+        assert_eq!(rounded(&walls.max_overlap), rounded(&hw.max_overlap));
     }
 }

@@ -83,6 +83,11 @@ fn slot_buffer(c: usize) -> String {
     format!("slots.{c}")
 }
 
+/// The δ_max beside chunk c's slots.
+fn overlap_buffer(c: usize) -> String {
+    format!("overlaps.{c}")
+}
+
 impl DeviceState {
     /// Uploads `scenes` (contact lists valid, bond index built), cut into chunks within `limits`.
     pub fn new(
@@ -167,11 +172,14 @@ impl DeviceState {
             .unwrap_or(1);
         b.create_zeroed::<u32>(gpu, "bond_list", list_len, Bound::Windows)?;
         for (c, ch) in plan.chunks.iter().enumerate() {
-            let (slots, csr) = chunk_lists(scenes, &spans, ch);
+            let lists = chunk_lists(scenes, &spans, ch);
             let name = slot_buffer(c);
             b.create_zeroed::<[u32; 4]>(gpu, &name, ch.capacity as usize, w)?;
-            b.write(gpu, &name, &slots);
-            offsets.extend(csr);
+            b.write(gpu, &name, &lists.slots);
+            let name = overlap_buffer(c);
+            b.create_zeroed::<f32>(gpu, &name, ch.capacity as usize, w)?;
+            b.write(gpu, &name, &lists.overlaps);
+            offsets.extend(lists.offsets);
             let (list, csr) = chunk_bond_list(scenes, &spans, ch);
             b.write_at(gpu, "bond_list", plan.lists[c].0 as u64 * 4, &list);
             bond_offsets.extend(csr);
@@ -179,6 +187,7 @@ impl DeviceState {
         b.create_from(gpu, "offsets", &offsets, w)?;
         b.create_from(gpu, "bond_offsets", &bond_offsets, w)?;
         b.create_zeroed::<[u32; 4]>(gpu, "slot_scratch", plan.max_capacity(), w)?;
+        b.create_zeroed::<f32>(gpu, "overlap_scratch", plan.max_capacity(), w)?;
         b.create_from(gpu, "chunk_table", &plan.chunks, w)?;
         b.create_from(gpu, "chunk_slots", &plan.live, w)?;
 
@@ -254,6 +263,7 @@ impl DeviceState {
         };
         match name {
             "slots" => b.binding(&slot_buffer(c)),
+            "overlaps" => b.binding(&overlap_buffer(c)),
             "chunk" => Some(b.range(
                 "chunk_params",
                 c as u64 * self.param_stride,
@@ -492,9 +502,14 @@ impl DeviceState {
         let mut lists: Vec<ListBuilder> = self.spans.iter().map(|s| ListBuilder::new(s.particles)).collect();
         let mut scene_of = 0;
         for (c, ch) in self.plan.chunks.iter().enumerate() {
-            let slots: Vec<[u32; 4]> = timed(&mut times.read, || {
-                b.read(gpu, &slot_buffer(c), 0, live[c] as usize)
-            })?;
+            let (slots, overlaps): (Vec<[u32; 4]>, Vec<f32>) =
+                timed(&mut times.read, || -> Result<_, SolverError> {
+                    let live = live[c] as usize;
+                    Ok((
+                        b.read(gpu, &slot_buffer(c), 0, live)?,
+                        b.read(gpu, &overlap_buffer(c), 0, live)?,
+                    ))
+                })?;
             let start = Instant::now();
             for local in 0..ch.count as usize {
                 let g = ch.first as usize + local;
@@ -506,11 +521,8 @@ impl DeviceState {
                 }
                 let at = ch.csr as usize + local;
                 let span = &self.spans[scene_of];
-                lists[scene_of].push(
-                    span,
-                    g - span.particle_base,
-                    &slots[offsets[at] as usize..offsets[at + 1] as usize],
-                );
+                let own = offsets[at] as usize..offsets[at + 1] as usize;
+                lists[scene_of].push(span, g - span.particle_base, &slots[own.clone()], &overlaps[own]);
             }
             times.convert += start.elapsed().as_secs_f64();
         }

@@ -46,7 +46,9 @@ pub fn rebuild(contacts: &mut Contacts, particles: &Particles, walls: &[Wall], s
     let mut pairs = with_history(pairs, &contacts.pairs);
     // A slot with carried history counts as touching until the next force pass decides; the
     // pass only clears slots marked touching.
-    pairs.touching = pairs.tangential.iter().map(|xi| *xi != DVec3::ZERO).collect();
+    pairs.touching = (pairs.tangential.iter().zip(&pairs.max_overlap))
+        .map(|(xi, d)| *xi != DVec3::ZERO || *d != 0.0)
+        .collect();
     pairs.force_on_j = vec![DVec3::ZERO; pairs.len()];
     pairs.torque_on_j = vec![DVec3::ZERO; pairs.len()];
     index_reverse(&mut pairs, particles.len());
@@ -102,12 +104,13 @@ fn build_pairs(particles: &Particles, skin: f64) -> PairList {
     list
 }
 
-/// Copies ξ from the old list for pairs present in both (both CSR segments are sorted).
+/// Copies ξ and δ_max from the old list for pairs present in both (both CSR segments are sorted).
 fn with_history(mut new: PairList, old: &PairList) -> PairList {
     let n = new.offsets.len() - 1;
     let mut tangential = vec![DVec3::ZERO; new.len()];
+    let mut max_overlap = vec![0.0; new.len()];
     if old.offsets.len() == n + 1 {
-        let chunks: Vec<(usize, Vec<DVec3>)> = (0..n)
+        let chunks: Vec<(usize, Vec<(DVec3, f64)>)> = (0..n)
             .into_par_iter()
             .filter_map(|i| {
                 let (a0, a1) = (old.offsets[i] as usize, old.offsets[i + 1] as usize);
@@ -115,7 +118,7 @@ fn with_history(mut new: PairList, old: &PairList) -> PairList {
                 if a0 == a1 || b0 == b1 {
                     return None;
                 }
-                let mut out = vec![DVec3::ZERO; b1 - b0];
+                let mut out = vec![(DVec3::ZERO, 0.0); b1 - b0];
                 let mut a = a0;
                 for (k, slot) in out.iter_mut().enumerate() {
                     let j = new.j[b0 + k];
@@ -123,17 +126,20 @@ fn with_history(mut new: PairList, old: &PairList) -> PairList {
                         a += 1;
                     }
                     if a < a1 && old.j[a] == j {
-                        *slot = old.tangential[a];
+                        *slot = (old.tangential[a], old.max_overlap[a]);
                     }
                 }
                 Some((b0, out))
             })
             .collect();
         for (b0, out) in chunks {
-            tangential[b0..b0 + out.len()].copy_from_slice(&out);
+            for (k, (xi, d)) in out.into_iter().enumerate() {
+                (tangential[b0 + k], max_overlap[b0 + k]) = (xi, d);
+            }
         }
     }
     new.tangential = tangential;
+    new.max_overlap = max_overlap;
     new
 }
 
@@ -176,6 +182,7 @@ fn build_wall_list(particles: &Particles, walls: &[Wall], skin: f64) -> WallList
     }
     let m = list.len();
     list.tangential = vec![DVec3::ZERO; m];
+    list.max_overlap = vec![0.0; m];
     list.force_on_wall = vec![DVec3::ZERO; m];
     list.moment_on_wall = vec![DVec3::ZERO; m];
     list.torque_on_particle = vec![DVec3::ZERO; m];
@@ -210,6 +217,7 @@ fn carry_wall_history(new: &mut WallList, old: &WallList) {
             for o in old.offsets[i] as usize..old.offsets[i + 1] as usize {
                 if old.wall[o] == new.wall[k] {
                     new.tangential[k] = old.tangential[o];
+                    new.max_overlap[k] = old.max_overlap[o];
                 }
             }
         }

@@ -16,6 +16,9 @@ pub struct PairList {
     pub j: Vec<u32>,
     /// Tangential spring ξ of each slot (zero while not touching).
     pub tangential: Vec<DVec3>,
+    /// Largest overlap δ_max of each slot's contact, kept where the pair can yield (zero while not
+    /// touching and for pairs without a yield pressure; model/hertz_mindlin.rs).
+    pub max_overlap: Vec<f64>,
     /// Slots in which a particle is the upper index `j`, in CSR form.
     pub reverse_offsets: Vec<u32>,
     pub reverse_slots: Vec<u32>,
@@ -48,6 +51,8 @@ pub struct WallList {
     pub particle: Vec<u32>,
     pub wall: Vec<u32>,
     pub tangential: Vec<DVec3>,
+    /// δ_max per slot, as in `PairList`.
+    pub max_overlap: Vec<f64>,
     /// Force on the wall and its moment about the wall's reference point, per slot.
     pub force_on_wall: Vec<DVec3>,
     pub moment_on_wall: Vec<DVec3>,

@@ -16,6 +16,9 @@ pub struct Interaction {
     pub sliding_friction: f64,
     /// Rolling friction μ_r (0 = off).
     pub rolling_friction: f64,
+    /// Contact pressure p_y [Pa] at which the softer body yields (Thornton's elastic–perfectly-
+    /// plastic limit, model/hertz_mindlin.rs); 0 = the plain Hertz law at any overlap.
+    pub yield_pressure: f64,
 }
 
 impl Interaction {
@@ -27,6 +30,16 @@ impl Interaction {
             restitution,
             sliding_friction: sliding,
             rolling_friction: rolling,
+            yield_pressure: 0.0,
+        })
+    }
+
+    /// The same interaction with the contacts yielding at the pressure `p_y` [Pa] (0: never).
+    pub fn with_yield_pressure(self, p_y: f64) -> Result<Self, SolverError> {
+        non_negative("yield_pressure", p_y)?;
+        Ok(Interaction {
+            yield_pressure: p_y,
+            ..self
         })
     }
 }
@@ -44,6 +57,11 @@ pub struct PairConstants {
     pub mu_r: f64,
     /// √(S_t/S_n) = √(4G*/E*): turns the normal damping coefficient into the tangential one.
     pub tangential_ratio: f64,
+    /// The yield pressure p_y [Pa] (0: the contact never yields).
+    pub yield_pressure: f64,
+    /// δ_y/R* = (π p_y / 2E*)²: the overlap at which the Hertz pressure at the centre reaches
+    /// p_y, per unit of R* (0 when the contact never yields).
+    pub yield_ratio: f64,
 }
 
 impl PairConstants {
@@ -57,6 +75,8 @@ impl PairConstants {
             beta: damping_ratio_for_restitution(inter.restitution),
             mu_s: inter.sliding_friction,
             mu_r: inter.rolling_friction,
+            yield_pressure: inter.yield_pressure,
+            yield_ratio: (std::f64::consts::PI * inter.yield_pressure / (2.0 * e_star)).powi(2),
         }
     }
 }
