@@ -72,6 +72,13 @@ fn small_settings(name: &str) -> Option<&'static [&'static str]> {
             "speeds=1.0",
             "refit_evaluations=4",
         ]),
+        "contact_yield.rhai" => Some(&[
+            "replicates=2",
+            "max_displacement=0.03",
+            "speeds=1.0",
+            "youngs=600",
+            "yield_pressures=60",
+        ]),
         "sensitivity.rhai" => Some(&[
             "diameter=0.8",
             "max_displacement=0.05",
@@ -244,6 +251,32 @@ fn effect_signatures_script_writes_a_row_per_effect() {
     let mut library = EFFECT_NAMES.to_vec();
     library.sort();
     assert_eq!(effects, library, "{text}");
+}
+
+#[test]
+fn contact_yield_script_compares_each_contact_model_with_hertz() {
+    let dir = scratch("contact-yield");
+    let run = run_small("contact_yield.rhai", &dir);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let rows = |file: &str| -> Vec<Vec<String>> {
+        let text = std::fs::read_to_string(dir.join("out").join(file)).unwrap();
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect()
+    };
+    let number = |cell: &str| cell.parse::<f64>().unwrap();
+    let models = rows("contact_yield.csv");
+    let names: Vec<&str> = models.iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(names, ["hertz", "hertz_chaos", "yield_60MPa"]);
+    // Hertz against itself changes nothing; a yielding contact softens the curve by far more
+    // than a nudge of E does (0.03 mm of elastic loading, no chaos yet).
+    assert!(models[0][4..].iter().all(|c| number(c) == 0.0), "{models:?}");
+    let (chaos, yielding) = (number(&models[1][7]), number(&models[2][7]));
+    assert!(yielding > 100.0 * chaos && chaos > 0.0, "{models:?}");
+    let groups = rows("groups.csv");
+    assert_eq!(groups.len(), 3, "{groups:?}");
+    assert!(number(&groups[2][8]) < number(&groups[0][8]), "{groups:?}");
 }
 
 #[test]
