@@ -17,7 +17,9 @@
 // agglomerates per group), seed, points, particles, iterations, base_evaluations, scan,
 // effect_evaluations, effects (comma separated names), youngs_min, youngs_max [Pa],
 // breakage_strain_min, breakage_strain_max, sample_spacing [µm], dt_safety, stop_fraction, z, bic,
-// least_reach, fresh.
+// least_reach, fresh; and each parameter of lf::parameters() but youngs and breakage_strain, held
+// fixed in every simulation (SI: `--set contact_yield_pressure=100e6`; the data's own, where they
+// were made so).
 //
 // Cost: (base_evaluations + effects × effect_evaluations + 2 × (1 + 2 × effects)) × groups ×
 // specimens simulations (the last on twice as many unseen specimens, for the held-out test), about
@@ -44,6 +46,7 @@ opts.bounds = #{
     breakage_strain: [arg("breakage_strain_min", defaults.bounds.breakage_strain[0]),
                       arg("breakage_strain_max", defaults.bounds.breakage_strain[1])]
 };
+opts.fixed = d::fixed_from_args();
 opts.checkpoint = out("checkpoint.json");
 opts.report = out_dir();
 

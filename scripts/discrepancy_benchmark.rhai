@@ -16,7 +16,9 @@
 // 0,1,2), seeds (per effect and level; 2), nulls (12), first_seed (1); the small case's settings
 // may be changed: replicates, max_displacement [mm], speeds (m/s, comma separated) (the data),
 // specimens, particles, iterations, base_evaluations, scan, effect_evaluations, points (the
-// workflow), dt_safety (both: 0.1). With `--set finished_only=true` it runs no case and summarises
+// workflow), dt_safety (both: 0.1), and each parameter of lf::parameters() but youngs and
+// breakage_strain, held fixed in the true models and the fitted ones alike (SI: `--set
+// contact_yield_pressure=100e6`). With `--set finished_only=true` it runs no case and summarises
 // the ones already finished in OUT (a long draw read before it ends; the summary says how many of
 // the draw's cases it covers).
 
@@ -38,6 +40,9 @@ if speeds != "" { small.data.speeds = speeds.split(",").map(|v| parse_float(v));
 let dt_safety = arg("dt_safety", d::workflow_defaults().dt_safety);
 small.data.dt_safety = dt_safety;
 small.workflow.dt_safety = dt_safety;
+let fixed = d::fixed_from_args();
+small.data.fixed = fixed;
+small.workflow.fixed = fixed;
 for key in ["specimens", "particles", "iterations", "base_evaluations", "scan", "effect_evaluations"] {
     small.workflow[key] = arg(key, small.workflow[key]);
 }

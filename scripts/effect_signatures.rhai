@@ -15,7 +15,8 @@
 // Knobs: level (0 weak, 1, 2 strong: discrepancy::magnitudes()), replicates (specimens per
 // ensemble: 8), seed (1), youngs [MPa] (600), breakage_strain (0.005), speeds (m/s, comma
 // separated), diameter, primary_diameter, max_displacement [mm], z (2.5), refit_evaluations (20; 0:
-// no refit).
+// no refit); and each parameter of lf::parameters() but youngs and breakage_strain, held fixed in
+// every model (SI: `--set contact_yield_pressure=100e6`).
 
 import "discrepancy" as d;
 
@@ -37,7 +38,7 @@ let rows = d::signatures(out("data"), #{
     primary_diameter: arg("primary_diameter", small.primary_diameter / mm) * mm,
     max_displacement: arg("max_displacement", small.max_displacement / mm) * mm,
     sample_spacing: small.sample_spacing, magnitudes: magnitudes, z: arg("z", 2.5),
-    refit_evaluations: arg("refit_evaluations", 20)
+    refit_evaluations: arg("refit_evaluations", 20), fixed: d::fixed_from_args()
 });
 // CSV cells hold no commas: lists are joined with spaces.
 let joined = |parts| parts.reduce(|a, v| if a == "" { `${v}` } else { a + " " + `${v}` }, "");

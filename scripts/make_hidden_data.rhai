@@ -12,7 +12,9 @@
 // Knobs (--set key=value): effect (a name of `dembpm info --effects`, none, or draw: one of the
 // library or none, drawn from the seed), seed, replicates, speeds (m/s, comma separated, e.g.
 // 0.1,0.4), noise [N]; lengths in mm: diameter, primary_diameter, max_displacement; sample_spacing
-// [µm]. Defaults: discrepancy::data_defaults(). A test-sized run:
+// [µm]; and each parameter of lf::parameters() but youngs and breakage_strain, which the true model
+// then holds (SI: `--set contact_yield_pressure=100e6`). Defaults: discrepancy::data_defaults().
+// A test-sized run:
 //   --set diameter=0.8 --set max_displacement=0.05 --set replicates=1 --set speeds=0.5,1.0
 
 import "discrepancy" as d;
@@ -28,7 +30,8 @@ let opts = #{
     diameter: arg("diameter", defaults.diameter / mm) * mm,
     primary_diameter: arg("primary_diameter", defaults.primary_diameter / mm) * mm,
     max_displacement: arg("max_displacement", defaults.max_displacement / mm) * mm,
-    sample_spacing: arg("sample_spacing", defaults.sample_spacing / um) * um
+    sample_spacing: arg("sample_spacing", defaults.sample_spacing / um) * um,
+    fixed: d::fixed_from_args()
 };
 let truth = d::make_data(out("data"), opts);
 write_json(out("truth.json"), truth);

@@ -58,8 +58,35 @@ fn data_defaults() {
         speeds: [0.1, 0.4], noise: 0.02,
         youngs: [300.0e6, 1000.0e6], breakage_strain: [0.002, 0.006],
         diameter: 1.0e-3, primary_diameter: 0.25e-3, max_displacement: 0.2e-3,
-        sample_spacing: 2.0e-6, dt_safety: 0.1, stop_fraction: 0.08
+        sample_spacing: 2.0e-6, dt_safety: 0.1, stop_fraction: 0.08, fixed: #{}
     }
+}
+
+// The parameters of lf::parameters() that a study holds at other values than the defaults, in the
+// true model and the fitted ones alike (`fixed`, e.g. #{ contact_yield_pressure: 100.0e6 }): a
+// map of its keys, E and ε_break aside (those are drawn or fitted).
+private fn checked_fixed(what, fixed) {
+    expect(what, "fixed", fixed, "map");
+    let known = lf::parameters();
+    for key in ["youngs", "breakage_strain"] { known.remove(key); }
+    for key in fixed.keys() {
+        if !(key in known) {
+            throw `${what}: ``fixed``: ${key} is not a parameter the study can hold fixed (those of lf::parameters() but youngs and breakage_strain: ${known.keys()})`;
+        }
+        expect(what, `fixed.${key}`, fixed[key], "number");
+    }
+    fixed
+}
+
+// fixed (above) from the command line: each parameter of lf::parameters() but E and ε_break that
+// `--set` gives (SI units, `--set contact_yield_pressure=100e6`).
+fn fixed_from_args() {
+    let fixed = #{};
+    for key in lf::parameters().keys() {
+        let v = arg(key, ());
+        if v != () && key != "youngs" && key != "breakage_strain" { fixed[key] = v; }
+    }
+    checked_fixed("discrepancy::fixed_from_args", fixed)
 }
 
 // The draws of make_data, each under its own key (seed, what, k, j, i) so that the truth of one seed
@@ -125,6 +152,7 @@ private fn checked_options(opts) {
     if !(o.noise.to_float() >= 0.0) {
         throw `discrepancy::make_data: ``noise`` = ${o.noise}: needs a standard deviation >= 0 [N]`;
     }
+    checked_fixed("discrepancy::make_data", o.fixed);
     o
 }
 
@@ -156,21 +184,8 @@ private fn in_mm(length) {
     (length / mm * 1.0e9).round() / 1.0e9
 }
 
-// Writes a folder of "measured" single-particle curves made by a true model that the folder does
-// not name: the LF model of scripts/spt.rhai with E and ε_break drawn from `youngs` and
-// `breakage_strain` (log-uniform), one hidden effect (`effect`: a name of `effect_names()`, "none",
-// or "draw": one of the library or none, equally likely) with magnitudes drawn from `ranges`
-// (effect_ranges(); `parameters` sets some exactly), `replicates` curves at each of the `speeds`,
-// each a different agglomerate (specimen scatter), plus Gaussian noise of standard deviation
-// `noise` [N] on every force sample. Every draw comes from `seed` (counter_uniform, one key per
-// quantity). Test settings: `diameter`, `primary_diameter`, `max_displacement`, `sample_spacing`,
-// `dt_safety`, `stop_fraction` (SI, as lf::rig()). All runs are one batch. `dir` receives only
-// index.csv and the curves spt_1.csv, spt_2.csv, ... (speed by speed, replicates in order); it must
-// not be the run's output folder, whose manifest records the script's arguments. Returns the truth
-// (keep it elsewhere): `#{ effect, effect_parameters, youngs, breakage_strain, agglomerate_seeds
-// (one per file), files, speeds, replicates, noise, seed }`.
 // The single-particle runs of make_data's design `o` (its checked options) at the base parameters
-// `p` with `effects`: one per plate speed and replicate, speed by speed, each replicate on its own
+// `p` (and the design's `fixed` ones) with `effects`: one per plate speed and replicate, speed by speed, each replicate on its own
 // agglomerate seed (the same for any `p` and `effects`). Returns #{ runs, seeds }.
 private fn design_runs(o, p, effects) {
     let rig = lf::rig();
@@ -186,13 +201,27 @@ private fn design_runs(o, p, effects) {
             let r = rig;
             r.speed = o.speeds[s].to_float();
             r.seed = seed;
-            runs.push(lf::spt_options(p, r));
+            runs.push(lf::spt_options(o.fixed + p, r));
             seeds.push(seed);
         }
     }
     #{ runs: runs, seeds: seeds }
 }
 
+// Writes a folder of "measured" single-particle curves made by a true model that the folder does
+// not name: the LF model of scripts/spt.rhai with E and ε_break drawn from `youngs` and
+// `breakage_strain` (log-uniform), one hidden effect (`effect`: a name of `effect_names()`, "none",
+// or "draw": one of the library or none, equally likely) with magnitudes drawn from `ranges`
+// (effect_ranges(); `parameters` sets some exactly), `replicates` curves at each of the `speeds`,
+// each a different agglomerate (specimen scatter), plus Gaussian noise of standard deviation
+// `noise` [N] on every force sample. Every draw comes from `seed` (counter_uniform, one key per
+// quantity). Test settings: `diameter`, `primary_diameter`, `max_displacement`, `sample_spacing`,
+// `dt_safety`, `stop_fraction` (SI, as lf::rig()); `fixed`: the other model parameters held at
+// other values than lf::parameters() (checked_fixed). All runs are one batch. `dir` receives only
+// index.csv and the curves spt_1.csv, spt_2.csv, ... (speed by speed, replicates in order); it must
+// not be the run's output folder, whose manifest records the script's arguments. Returns the truth
+// (keep it elsewhere): `#{ effect, effect_parameters, youngs, breakage_strain, agglomerate_seeds
+// (one per file), files, speeds, replicates, noise, seed, fixed }`.
 fn make_data(dir, opts) {
     expect("discrepancy::make_data", "dir", dir, "string");
     let o = checked_options(opts);
@@ -231,7 +260,7 @@ fn make_data(dir, opts) {
     write_csv(`${dir}/index.csv`, index_columns(), index);
     #{ effect: o.effect, effect_parameters: hidden, youngs: youngs, breakage_strain: breakage_strain,
        agglomerate_seeds: seeds, files: files, speeds: o.speeds, replicates: o.replicates,
-       noise: o.noise, seed: o.seed }
+       noise: o.noise, seed: o.seed, fixed: o.fixed }
 }
 
 // --- Reading measured data ---
@@ -705,7 +734,9 @@ private fn refit_base(problem, design, means, x0, q0, budget, checkpoint) {
 // held-out comparisons to run over the travel all reached (0.5: below half the curve the effects
 // barely differ, docs/discrepancy.md); `checkpoint`: the cache
 // file of simulations ("" for none); `fresh`: ignore it; `report`: a folder for discrepancy.json,
-// report.md and the plots ("" for none).
+// report.md and the plots ("" for none); `fixed`: the model parameters held at other values than
+// lf::parameters() in every simulation (checked_fixed; the data's own, where they were made so),
+// reported with the fitted ones.
 fn workflow_defaults() {
     #{
         specimens: 3, seed: 1, points: 60,
@@ -713,7 +744,7 @@ fn workflow_defaults() {
         particles: 6, iterations: 4, base_evaluations: 40, scan: 3, effect_evaluations: 24,
         effects: effect_names(), ranges: gf::fit_ranges(),
         sample_spacing: 2.0e-6, dt_safety: 0.1, stop_fraction: 0.08,
-        z: 2.5, bic: 6.0, least_reach: 0.5, checkpoint: "", fresh: false, report: ""
+        z: 2.5, bic: 6.0, least_reach: 0.5, checkpoint: "", fresh: false, report: "", fixed: #{}
     }
 }
 
@@ -740,6 +771,7 @@ private fn workflow_options(opts) {
     if o.effect_evaluations <= 3 * o.scan + 1 {
         throw `discrepancy::run: ``effect_evaluations`` = ${o.effect_evaluations} must exceed 3 × ``scan`` + 1 = ${3 * o.scan + 1} (the scan's tests)`;
     }
+    checked_fixed("discrepancy::run", o.fixed);
     o
 }
 
@@ -1149,7 +1181,7 @@ fn run(dir, opts) {
     }
 
     // 5. Show.
-    let describe = |f| #{ parameters: f.model.parameters, effects: f.model.effects,
+    let describe = |f| #{ parameters: o.fixed + f.model.parameters, effects: f.model.effects,
                           evaluations: f.evaluations };
     let ranking = tried.map(|t| #{ effect: t.effect, held_out: t.score.held_out,
                                    held_out_score: t.score.held_out_score, held_out_z: t.z,
@@ -1158,7 +1190,7 @@ fn run(dir, opts) {
                                    fit: t.score.fit, fit_score: t.score.fit_score, bic: t.score.bic,
                                    delta_bic: t.score.bic - base_score.bic, qualifies: t.qualifies,
                                    parameters: t.fit.model.effects[t.effect],
-                                   base_parameters: t.fit.model.parameters,
+                                   base_parameters: o.fixed + t.fit.model.parameters,
                                    evaluations: t.fit.evaluations });
     let b = describe.call(base);
     b.objective = base_score.fit_score;

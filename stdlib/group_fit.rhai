@@ -322,14 +322,14 @@ fn bond_strength(m, primary_diameter) {
 private fn fingerprint(problem, o) {
     let sums = problem.groups.map(|g| [g.rig, g.files, g.ys.map(|y| y.reduce(|a, v| a + v, 0.0))]);
     #{ specimens: o.specimens, seed: o.seed, points: o.points, sample_spacing: o.sample_spacing,
-       dt_safety: o.dt_safety, stop_fraction: o.stop_fraction, groups: sums }.to_json()
+       dt_safety: o.dt_safety, stop_fraction: o.stop_fraction, fixed: o.fixed, groups: sums }.to_json()
 }
 
 // The cache of simulations, read from `path` if it holds one of the same problem and settings
 // ("" for a cache in memory only); `fresh` ignores an existing file.
 fn cache(problem, o, path, fresh) {
     expect("group_fit::cache", "problem", problem, "map with groups");
-    expect("group_fit::cache", "o", o, "map with specimens, seed, points, sample_spacing, dt_safety, stop_fraction");
+    expect("group_fit::cache", "o", o, "map with specimens, seed, points, sample_spacing, dt_safety, stop_fraction, fixed");
     expect("group_fit::cache", "path", path, "string");
     expect("group_fit::cache", "fresh", fresh, "bool");
     let c = #{ path: path, fingerprint: fingerprint(problem, o), models: #{}, simulations: 0,
@@ -356,7 +356,7 @@ private fn specimen(model, g, k, o) {
     r.stop_fraction = o.stop_fraction;
     r.seed = o.seed + k;
     r.effects = model.effects;
-    lf::spt_options(model.parameters, r)
+    lf::spt_options(o.fixed + model.parameters, r)
 }
 
 // The simulated mean curves of `models` on each group's grid: per model #{ curves (one force array
@@ -370,7 +370,7 @@ private fn specimen(model, g, k, o) {
 fn simulate(cache, problem, o, models) {
     expect("group_fit::simulate", "cache", cache, "map with path, fingerprint, models, simulations, seconds");
     expect("group_fit::simulate", "problem", problem, "map with groups");
-    expect("group_fit::simulate", "o", o, "map with specimens, seed, sample_spacing, dt_safety, stop_fraction");
+    expect("group_fit::simulate", "o", o, "map with specimens, seed, sample_spacing, dt_safety, stop_fraction, fixed");
     expect("group_fit::simulate", "models", models, "array of maps with parameters, effects");
     let todo = [];
     let runs = [];

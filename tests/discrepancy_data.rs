@@ -14,9 +14,14 @@ use std::path::Path;
 /// Runs discrepancy::make_data into `dir/folder` with a small test, 2 replicates at 2 speeds, and
 /// writes the truth to `dir/folder.truth.json`.
 fn make(dir: &Path, folder: &str, effect: &str, seed: u32) -> serde_json::Value {
+    make_with(dir, folder, effect, seed, "")
+}
+
+/// `make` with `extra` options (Rhai map entries, each followed by a comma).
+fn make_with(dir: &Path, folder: &str, effect: &str, seed: u32, extra: &str) -> serde_json::Value {
     let source = format!(
         r#"import "discrepancy" as d;
-        let truth = d::make_data("{folder}", #{{ effect: "{effect}", seed: {seed}, replicates: 2,
+        let truth = d::make_data("{folder}", #{{ {extra} effect: "{effect}", seed: {seed}, replicates: 2,
             speeds: [0.5, 1.0], diameter: 0.8 * mm, max_displacement: 0.08 * mm, sample_spacing: 2.0 * um }});
         write_json("{folder}.truth.json", truth);"#
     );
@@ -133,6 +138,76 @@ fn the_hidden_effect_is_applied_with_the_same_draws() {
         let n = fa.len().min(fb.len());
         let mean_rise = (0..n).map(|i| fb[i] - fa[i]).sum::<f64>() / n as f64;
         assert!(mean_rise > 0.1, "{name}: mean force rise {mean_rise} N");
+    }
+}
+
+#[test]
+fn fixed_parameters_reach_the_true_and_the_fitted_models_and_no_other_key_is_taken() {
+    let dir = scratch("hidden-fixed");
+    let hertz = make(&dir, "hertz", "none", 5);
+    let fixed = "fixed: #{ contact_yield_pressure: 20.0e6 },";
+    let yielding = make_with(&dir, "yielding", "none", 5, fixed);
+    assert_eq!(hertz["fixed"], serde_json::json!({}));
+    assert_eq!(
+        yielding["fixed"],
+        serde_json::json!({ "contact_yield_pressure": 20.0e6 })
+    );
+    // The same draws and noise on both: the whole difference is the contacts, which yield at
+    // 20 MPa (a Hertz pressure reached at 0.5 % of a radius) and so carry less than Hertz's at
+    // every overlap beyond: a lower force on average over each curve, by more than the noise.
+    let (a, b) = (files(&dir.join("hertz")), files(&dir.join("yielding")));
+    for name in a.keys().filter(|n| *n != "index.csv") {
+        let (fa, fb) = (forces(&a[name]), forces(&b[name]));
+        let n = fa.len().min(fb.len());
+        let mean_drop = (0..n).map(|i| fa[i] - fb[i]).sum::<f64>() / n as f64;
+        assert!(mean_drop > 0.02, "{name}: mean force drop {mean_drop} N");
+    }
+
+    // The workflow's simulations hold them too, and a cache of other fixed values is another.
+    let source = r#"import "discrepancy" as d;
+        import "group_fit" as gf;
+        let o = d::workflow_defaults();
+        o.specimens = 1;
+        let p = gf::problem(d::read_data("hertz"), o);
+        let m = [#{ parameters: #{ youngs: 600.0e6, breakage_strain: 0.004 }, effects: #{} }];
+        let y = o;
+        y.fixed = #{ contact_yield_pressure: 20.0e6 };
+        let ch = gf::cache(p, o, "", false);
+        let cy = gf::cache(p, y, "", false);
+        let h = gf::simulate(ch, p, o, m).sims[0];
+        let f = gf::simulate(cy, p, y, m).sims[0];
+        let drop = 0.0;
+        for g in 0..h.curves.len() {
+            for i in 0..h.curves[g].len() { drop += h.curves[g][i] - f.curves[g][i]; }
+        }
+        print(`drop ${drop} same_cache ${ch.fingerprint == cy.fingerprint}`);"#;
+    let run = script(&dir, "simulate.rhai", source, &["--allow-write=."]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let line = run.stdout.lines().find(|l| l.starts_with("drop ")).unwrap();
+    let drop: f64 = line.split(' ').nth(1).unwrap().parse().unwrap();
+    assert!(drop > 0.0, "{line}");
+    assert!(line.ends_with("same_cache false"), "{line}");
+
+    for (fixed, named) in [
+        ("#{ youngs: 1.0e9 }", "youngs is not a parameter"),
+        ("#{ stiffness: 1.0 }", "stiffness is not a parameter"),
+        (
+            "#{ contact_yield_pressure: \"high\" }",
+            "fixed.contact_yield_pressure",
+        ),
+    ] {
+        let source = format!(
+            r#"import "discrepancy" as d;
+            d::make_data("bad", #{{ effect: "none", replicates: 1, speeds: [1.0], fixed: {fixed} }});"#
+        );
+        let run = script(&dir, "bad.rhai", &source, &["--allow-write=."]);
+        assert_ne!(run.code, 0, "{fixed}");
+        let all = run.all();
+        assert!(
+            all.contains("discrepancy::make_data") && all.contains(named),
+            "{fixed}: {all}"
+        );
+        assert!(!dir.join("bad").exists(), "{fixed}: nothing is written");
     }
 }
 
