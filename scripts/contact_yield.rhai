@@ -102,24 +102,15 @@ for k in 0..models.len() {
     print(`${models[k].name}: ${failed} of ${per_model} failed; RMS change of the group means up to 1/4, 1/2, 3/4, all of the travel: ${change} N`);
     table.push([models[k].name, models[k].yield_pressure / MPa, per_model, failed] + change);
     for g in 0..groups {
+        let kept = forces.extract(k * per_model + g * replicates, replicates).filter(|f| f != ());
         let mean = [];
-        let group_failed = 0;
         for q in quarters {
-            let sum = 0.0;
-            let kept = 0;
-            for s in 0..replicates {
-                let f = forces[k * per_model + g * replicates + s];
-                if f != () {
-                    sum += f[q];
-                    kept += 1;
-                }
-            }
-            mean.push(if kept > 0 { sum / kept.to_float() } else { "" });
-            group_failed = replicates - kept;
+            let sum = kept.reduce(|a, f| a + f[q], 0.0);
+            mean.push(if kept.len() > 0 { sum / kept.len().to_float() } else { "" });
         }
         let e = youngs[g / speeds.len()];
         let v = speeds[g % speeds.len()];
-        group_table.push([models[k].name, e, v, replicates, group_failed] + mean);
+        group_table.push([models[k].name, e, v, replicates, replicates - kept.len()] + mean);
     }
 }
 write_csv(out("contact_yield.csv"), ["model", "yield_pressure_MPa", "runs", "failed", "change_quarter_N",
