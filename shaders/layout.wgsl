@@ -118,7 +118,9 @@ struct SceneStatus {
     started: u32,
     steps: u32,
     halted: u32,
-    pad: u32,
+    // steps made on the device before this advance since the host last read the bonds back (lean
+    // advances, gpu/mod.rs): a break record counts its step from there
+    before: u32,
 }
 
 // Global state of the list builds.

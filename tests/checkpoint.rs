@@ -223,6 +223,11 @@ const MPT_SETTINGS: [&str; 7] = [
 ];
 
 fn mpt_args(extra: &[&'static str]) -> Vec<String> {
+    mpt_args_on("cpu", "0", extra)
+}
+
+/// scripts/mpt.rhai at test size on `backend`, checkpointed every `every` seconds.
+fn mpt_args_on(backend: &str, every: &str, extra: &[&'static str]) -> Vec<String> {
     let script = cli::repo().join("scripts/mpt.rhai");
     let mut args: Vec<String> = [
         "script",
@@ -230,9 +235,9 @@ fn mpt_args(extra: &[&'static str]) -> Vec<String> {
         "--out",
         "out",
         "--backend",
-        "cpu",
+        backend,
         "--checkpoint-every",
-        "0",
+        every,
     ]
     .iter()
     .map(|s| s.to_string())
@@ -291,4 +296,49 @@ fn a_killed_multi_particle_test_goes_on_from_its_checkpoint() {
     assert!(other.stderr.contains("other settings"), "{}", other.stderr);
     let fresh = run_mpt(&cut, &["max_strain=0.01", "fresh=true"]);
     assert_eq!(fresh.code, 0, "{}", fresh.all());
+}
+
+/// On the GPU the compression reads back only the walls and the bond tallies between frames and
+/// checkpoints (GpuBackend::advance_lean), and everything else only for them. A run that reads
+/// the whole state back at every sample (a checkpoint after each, and frames) and one that reads it
+/// back once, at its end, must give the same curves, bit for bit: reading back changes nothing on
+/// the device, and the tallies count what the whole state shows.
+#[test]
+fn on_the_gpu_reading_the_whole_state_back_at_every_sample_changes_nothing() {
+    let run = |name: &str, every: &str, frames: &'static str| {
+        let dir = scratch(name);
+        // Pressed far enough that bonds break (101 of them on the CPU).
+        let args = mpt_args_on("gpu", every, &["max_strain=0.6", frames]);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        (dembpm(&args, &dir, ""), dir)
+    };
+    let (synced, every) = run("mpt-gpu-synced", "0", "frame_every=0.05");
+    let required = std::env::var("DEMBPM_REQUIRE_GPU").is_ok_and(|v| v == "1");
+    if synced.code != 0 && synced.stderr.contains("no GPU adapter") && !required {
+        println!("skipped, no GPU: {}", synced.stderr);
+        return;
+    }
+    assert_eq!(synced.code, 0, "{}", synced.all());
+    let (lean, once) = run("mpt-gpu-lean", "1e9", "frame_every=1");
+    assert_eq!(lean.code, 0, "{}", lean.all());
+    let frames = |dir: &Path| std::fs::read_to_string(dir.join("out/frame.pvd")).unwrap();
+    assert!(
+        frames(&every).matches("<DataSet").count() > 6,
+        "{}",
+        frames(&every)
+    );
+    let read = |dir: &Path, file: &str| std::fs::read_to_string(dir.join("out").join(file)).unwrap();
+    let bonds = read(&once, "mpt_bonds.csv");
+    assert!(
+        bonds.lines().skip(1).any(|l| !l.ends_with(",0")),
+        "bonds break: {bonds}"
+    );
+    for file in [
+        "mpt_curve.csv",
+        "mpt_forces.csv",
+        "mpt_bottom.csv",
+        "mpt_bonds.csv",
+    ] {
+        assert_eq!(read(&every, file), read(&once, file), "{file}");
+    }
 }

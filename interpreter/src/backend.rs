@@ -46,6 +46,12 @@ pub fn advance(backend: &mut dyn Backend, scene: &mut Scene, steps: u64) -> Resu
     backend.advance(scene, steps)
 }
 
+/// `advance`, reading back from a device only what a rig samples until `Backend::sync`.
+pub fn advance_lean(backend: &mut dyn Backend, scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
+    interrupt::check()?;
+    backend.advance_lean(scene, steps)
+}
+
 /// Advances independent scenes as one batch and answers for each, as the rigs' batch loop needs:
 /// a scene that cannot run (no time step, a missing interaction) is set aside so that it does not
 /// stop the others, and when the batch reports a failure — the backends name only the first —

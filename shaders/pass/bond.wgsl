@@ -18,6 +18,8 @@
 // micro-crack energy released in this advance [J]
 @group(0) @binding(11) var<storage, read_write> bond_released: array<f32>;
 @group(0) @binding(12) var<storage, read> bond_chunk: BondChunk;
+// bonds broken in this advance, per scene: what a lean advance reads instead of the bonds
+@group(0) @binding(13) var<storage, read_write> bond_breaks: array<atomic<u32>>;
 
 // L − L₀ from |d|² − L₀² = h²(|Δq|² − (L₀/h)²) + 2 D·δ + |δ|², with d = D + δ split into whole
 // quanta D = h Δq and offsets δ, and L₀/h = W + φ (whole and fraction): the integer part
@@ -93,6 +95,7 @@ fn bonds_step(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
     bond_released[k] += out.released;
     if out.failure.failed != 0u {
         bonds[k].status = (bond.status | BOND_EVALUATED) & ~BOND_INTACT;
+        atomicAdd(&bond_breaks[s], 1u);
         // Midpoint on the grid: half the whole quanta exactly, the odd quantum and the offsets
         // in the small f32 part.
         let dq = xb.grid - xa.grid;
@@ -101,7 +104,7 @@ fn bonds_step(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
         let off = xa.off + 0.5 * (odd * h + (xb.off - xa.off));
         let g = bitcast<vec3<u32>>(xa.grid + half);
         let ratio = bitcast<u32>(out.failure.ratio);
-        bond_history[k] = BondHistory(U3(g.x, g.y, g.z), bits3(off), U3(ratio, status[s].steps, out.failure.mode));
+        bond_history[k] = BondHistory(U3(g.x, g.y, g.z), bits3(off), U3(ratio, status[s].before + status[s].steps, out.failure.mode));
     } else {
         bonds[k].status = bond.status | BOND_EVALUATED;
         bond_history[k] = BondHistory(bits3(d), bits3(out.state.springs.shear), bits3(out.state.springs.torsion + out.state.springs.bending));

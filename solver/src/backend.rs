@@ -17,6 +17,15 @@ pub trait Backend {
     /// Runs `steps` steps of every scene; the scenes are independent. On failure the other
     /// scenes have still advanced; the error is the first failing scene's.
     fn advance_batch(&mut self, scenes: &mut [Scene], steps: u64) -> Result<(), SolverError>;
+    /// Runs `steps` steps of `scene`, reading back from a device only the walls, the clock, the
+    /// bond tallies and the kinetic energy (Scene::unsynced) until `sync`. For the CPU, `advance`.
+    fn advance_lean(&mut self, scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
+        self.advance(scene, steps)
+    }
+    /// Brings back what lean advances left on a device.
+    fn sync(&mut self, _scene: &mut Scene) -> Result<(), SolverError> {
+        Ok(())
+    }
     /// Bytes this backend holds on a device (0 for the CPU).
     fn device_bytes(&self) -> u64;
     /// Where the time of the last advance went, for a backend that splits it between a device
@@ -69,6 +78,14 @@ impl Backend for GpuBackend {
 
     fn advance_batch(&mut self, scenes: &mut [Scene], steps: u64) -> Result<(), SolverError> {
         GpuBackend::advance_batch(self, scenes, steps)
+    }
+
+    fn advance_lean(&mut self, scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
+        GpuBackend::advance_lean(self, scene, steps)
+    }
+
+    fn sync(&mut self, scene: &mut Scene) -> Result<(), SolverError> {
+        GpuBackend::sync(self, scene)
     }
 
     fn device_bytes(&self) -> u64 {

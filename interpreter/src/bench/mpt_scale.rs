@@ -23,7 +23,7 @@ use super::BenchArgs;
 use dembpm_solver::agglomerate::{generate_hf, generate_lf, HfParams, LfParams};
 use dembpm_solver::backend::Backend;
 use dembpm_solver::cpu::CpuBackend;
-use dembpm_solver::gpu::{AdapterPreference, GpuBackend};
+use dembpm_solver::gpu::{AdapterPreference, AdvanceTimes, GpuBackend};
 use dembpm_solver::rig::mpt::{MptBed, MptConfig};
 use dembpm_solver::rig::paper::{PaperModel, PaperParameters};
 use dembpm_solver::scene::Scene;
@@ -126,6 +126,15 @@ fn backends(args: &BenchArgs) -> Result<Vec<Timed>, String> {
     Ok(out)
 }
 
+/// Of timed advances, the one with the median host share: its split between device and host.
+fn median_split(mut phases: Vec<AdvanceTimes>) -> Option<serde_json::Value> {
+    phases.sort_by(|a, b| (a.host() / a.device).total_cmp(&(b.host() / b.device)));
+    phases.get(phases.len() / 2).map(|t| {
+        serde_json::json!({"host_s": t.host(), "device_s": t.device, "host_share_of_device": t.host() / t.device,
+                           "phases_s": t})
+    })
+}
+
 /// One line per backend for the bed of `model`. The backends advance the same scene one after
 /// the other (a second copy of a full-scale bed would double the host memory).
 pub fn run(args: &BenchArgs, model: PaperModel) -> Result<Vec<Figures>, String> {
@@ -161,12 +170,15 @@ pub fn run(args: &BenchArgs, model: PaperModel) -> Result<Vec<Figures>, String> 
             phases.extend(backend.last_times());
         }
         let (med, min, max) = summary(walls);
-        // The timed advance with the median host share: its split between device and host.
-        phases.sort_by(|a, b| (a.host() / a.device).total_cmp(&(b.host() / b.device)));
-        let split = phases.get(phases.len() / 2).map(|t| {
-            serde_json::json!({"host_s": t.host(), "device_s": t.device, "host_share_of_device": t.host() / t.device,
-                               "phases_s": t})
-        });
+        let split = median_split(phases);
+        // The same advances as the MPT rig makes them between frames: walls and tallies only.
+        let mut lean = Vec::new();
+        for _ in 0..args.repeats.max(1) {
+            backend.advance_lean(&mut scene, timed).map_err(err)?;
+            lean.extend(backend.last_times());
+        }
+        backend.sync(&mut scene).map_err(err)?;
+        let lean_split = median_split(lean);
         // An advance of twice the steps separates the cost of a step from that of an advance
         // (on a GPU: the upload check and the read-back of the whole state).
         let t = Instant::now();
@@ -196,6 +208,7 @@ pub fn run(args: &BenchArgs, model: PaperModel) -> Result<Vec<Figures>, String> 
                 "s_per_step_marginal": marginal,
                 "s_per_advance_overhead": (med - marginal * timed as f64).max(0.0),
                 "advance_split": split,
+                "lean_advance_split": lean_split,
                 "warm_steps": warm,
                 "warm_s": first_s,
                 "setup_s": library_s + place_s,

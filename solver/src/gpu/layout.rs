@@ -57,7 +57,7 @@ pub struct SceneStatus {
     pub started: u32,
     pub steps: u32,
     pub halted: u32,
-    pub pad: u32,
+    pub before: u32,
 }
 
 #[repr(C)]
@@ -118,6 +118,22 @@ pub struct Wall {
     pub partial_count: u32,
     pub lag: f32,
     pub pad0: u32,
+}
+
+impl Wall {
+    /// Its motion and loads are finite numbers (health.rs checks the host's copy the same way).
+    pub fn is_finite(&self) -> bool {
+        [
+            self.point_off,
+            self.velocity,
+            self.travel_off,
+            self.force,
+            self.moment,
+        ]
+        .iter()
+        .flatten()
+        .all(|x| x.is_finite())
+    }
 }
 
 #[repr(C)]
@@ -341,7 +357,7 @@ mod tests {
                 started,
                 steps,
                 halted,
-                pad
+                before
             }),
             fields!(Control {
                 paused,

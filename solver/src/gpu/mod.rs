@@ -3,7 +3,9 @@
 //! An advance uploads the scenes once (or not at all when the device still holds them unchanged,
 //! see fingerprint.rs), records all its steps into a few command buffers, and reads back only at
 //! the end: positions, velocities, forces, wall forces and travel, and the contact lists with
-//! their history in the CPU's format, so either backend can continue from the other's state.
+//! their history in the CPU's format, so either backend can continue from the other's state. A
+//! lean advance (`advance_lean`, the MPT rig's between frames) reads back only the walls, the
+//! bond tallies and the kinetic energy, and leaves the rest on the device until `sync`.
 //!
 //! Precision: positions are scene-local, stored as i32 quanta of about r_min/65536 plus an f32
 //! offset (shaders/layout.wgsl), so x += v·Δt keeps small steps and nearby positions subtract
@@ -129,6 +131,40 @@ impl GpuBackend {
     /// blow-up the error names the first failing scene (for batches of more than one); the other
     /// scenes have advanced all steps.
     pub fn advance_batch(&mut self, scenes: &mut [Scene], steps: u64) -> Result<(), SolverError> {
+        self.advance_reading(scenes, steps, false)
+    }
+
+    /// Runs `steps` steps of `scene` and reads back only its walls, clock, bond tallies and kinetic
+    /// energy (Scene::unsynced): what a rig samples between frames. At the papers' scale the whole
+    /// state is some hundred bytes per bond and particle; this is the walls, four bytes per bond
+    /// and 24 per particle.
+    /// The rest comes back with `sync`, with the next plain advance, or at once when the device
+    /// reports trouble or its lists outgrow their buffers. The host must not change the scene
+    /// before then: the next advance refuses a scene changed while unsynced.
+    pub fn advance_lean(&mut self, scene: &mut Scene, steps: u64) -> Result<(), SolverError> {
+        self.advance_reading(std::slice::from_mut(scene), steps, true)
+    }
+
+    /// Reads back what lean advances left on the device: `scene` then holds the device's state.
+    pub fn sync(&mut self, scene: &mut Scene) -> Result<(), SolverError> {
+        if scene.unsynced.is_none() {
+            return Ok(());
+        }
+        let now = fingerprints(std::slice::from_ref(scene));
+        let state = match self.state.as_mut() {
+            Some(state) if state.fingerprints == now => state,
+            _ => return Err(lost_state()),
+        };
+        let live = state.read_progress(&self.gpu)?.chunk_slots;
+        let mut t = AdvanceTimes::default();
+        state.write_back(&self.gpu, std::slice::from_mut(scene), &[false], &live, &mut t)?;
+        state.fingerprints = timed(&mut t.fingerprint, || fingerprints(std::slice::from_ref(scene)));
+        self.times = t;
+        Ok(())
+    }
+
+    /// `advance_batch`, reading back all of the state, or for `lean` what `advance_lean` says.
+    fn advance_reading(&mut self, scenes: &mut [Scene], steps: u64, lean: bool) -> Result<(), SolverError> {
         for scene in scenes.iter() {
             scene.validate()?;
         }
@@ -159,7 +195,23 @@ impl GpuBackend {
                 state.run(&self.gpu, todo)?;
                 state.read_progress(&self.gpu)
             })?;
-            state.write_back(&self.gpu, scenes, &halted, &chunk_slots, &mut t)?;
+            // Trouble, a wall that is not finite and a paused list build need the whole state on
+            // the host; so does a run of lean advances whose steps would overflow the device's
+            // u32 step counters.
+            let lean = lean
+                && control.paused == 0
+                && trouble.iter().all(|t| t[0] == 0)
+                && status.iter().all(|s| s.halted == 0)
+                && scenes.iter().all(|s| {
+                    let since = s.unsynced.map_or(0, |u| s.steps - u.steps);
+                    since + todo < u32::MAX as u64
+                });
+            let finite = state.read_walls(&self.gpu, scenes, &halted, &mut t)?;
+            if lean && finite {
+                state.read_tallies(&self.gpu, scenes, &halted, &mut t)?;
+            } else {
+                state.write_back(&self.gpu, scenes, &halted, &chunk_slots, &mut t)?;
+            }
             // A build renews the lists of every scene of the batch.
             let builds = (control.builds - state.builds_seen) as u64;
             for (k, scene) in scenes.iter_mut().enumerate() {
@@ -178,7 +230,10 @@ impl GpuBackend {
             }
             let state = self.state.as_mut().expect("uploaded");
             state.builds_seen = control.builds;
-            state.fingerprints = timed(&mut t.fingerprint, || fingerprints(scenes));
+            if !(lean && finite) {
+                // A lean read-back leaves the mirrored columns as they were.
+                state.fingerprints = timed(&mut t.fingerprint, || fingerprints(scenes));
+            }
             self.times = t;
             if control.paused != 0 {
                 // A chunk's new list outgrew its buffer: build the lists on the host from this
@@ -192,10 +247,14 @@ impl GpuBackend {
         }
         let many = scenes.len() > 1;
         let start = Instant::now();
+        // The device checked the particles of an unsynced scene and its read-back the walls.
         let checked: Vec<_> = scenes
             .iter()
             .zip(&domains)
-            .map(|(s, d)| health::check(s, d))
+            .map(|(s, d)| match s.unsynced {
+                Some(_) => Ok(()),
+                None => health::check(s, d),
+            })
             .collect();
         self.times.check += start.elapsed().as_secs_f64();
         for (k, (scene, checked)) in scenes.iter_mut().zip(checked).enumerate() {
@@ -225,6 +284,10 @@ impl GpuBackend {
         let now = timed(&mut self.times.fingerprint, || fingerprints(scenes));
         if self.state.as_ref().is_some_and(|s| s.fingerprints == now) {
             return Ok(());
+        }
+        if scenes.iter().any(|s| s.unsynced.is_some()) {
+            // Its host columns are older than the device's: uploading them would go back in time.
+            return Err(lost_state());
         }
         let start = Instant::now();
         self.state = None;
@@ -256,6 +319,13 @@ fn fingerprints(scenes: &[Scene]) -> Vec<u64> {
     scenes.par_iter().map(fingerprint).collect()
 }
 
+/// A scene whose newest state was on the device, changed on the host or gone from the device.
+fn lost_state() -> SolverError {
+    SolverError::Gpu(
+        "a scene advanced lean (its particles and bonds still on the device) was changed on the host or left the device before it was synced".into(),
+    )
+}
+
 /// Prefixes a blow-up with the scene's place in the batch.
 fn name_scene(e: SolverError, k: usize, many: bool) -> SolverError {
     match e {
@@ -277,7 +347,9 @@ fn name_scene(e: SolverError, k: usize, many: bool) -> SolverError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{BondLaw, BondModel, ElasticLimits, Interaction, Material, ParticleId, WallShape};
+    use crate::scene::{
+        BondLaw, BondModel, CrackLimits, ElasticLimits, Interaction, Material, ParticleId, WallShape,
+    };
     use glam::DVec3;
 
     /// A bonded block of 12 × 12 × 6 touching spheres in a cylinder on a plate, a lid pressing down,
@@ -372,6 +444,97 @@ mod tests {
                 None
             }
         }
+    }
+
+    /// `bonded_block` with micro-cracking bonds that crack and break within a few advances.
+    fn cracking_block() -> Scene {
+        let mut s = bonded_block();
+        s.bond_models[0].law = BondLaw::Microcracking(CrackLimits {
+            yield_stress: 0.5e6,
+            compression_ratio: 1.0,
+            shear_yield_stress: f64::INFINITY,
+            weakening: 0.9,
+            breakage_strain: 0.01,
+            plastic_fraction: 0.0,
+        });
+        s
+    }
+
+    /// Lean advances leave the device's run as it was: between syncs the walls, the intact bonds
+    /// and the released energy are those plain advances read back, and after `sync` the whole
+    /// scene is theirs, break log included, bit for bit.
+    #[test]
+    fn lean_advances_read_what_a_sample_needs_and_sync_the_rest() {
+        let (Some(mut plain), Some(mut lean)) = (gpu_or_skip(), gpu_or_skip()) else {
+            return;
+        };
+        let mut a = cracking_block();
+        let mut b = a.clone();
+        for _ in 0..4 {
+            plain.advance(&mut a, 40).unwrap();
+            lean.advance_lean(&mut b, 40).unwrap();
+            assert!(b.unsynced.is_some(), "the lean advance read everything back");
+            assert_eq!((a.time, a.steps), (b.time, b.steps));
+            for (wa, wb) in a.walls.iter().zip(&b.walls) {
+                assert_eq!((wa.force, wa.displacement), (wb.force, wb.displacement));
+            }
+            assert_eq!(a.intact_bonds(), b.intact_bonds());
+            assert_eq!(a.bonds.microcrack_energy, b.bonds.microcrack_energy);
+            assert_eq!(a.kinetic_energy(), b.kinetic_energy());
+            assert_ne!(
+                b.kinetic_energy(),
+                b.particles.kinetic_energy(),
+                "from the device's velocities"
+            );
+        }
+        println!(
+            "broken {} of {}, {} micro-cracks, {:.3e} J released",
+            a.bonds.breaks.len(),
+            a.bonds.len(),
+            a.bonds.microcracks,
+            a.bonds.microcrack_energy
+        );
+        assert!(
+            b.bonds.intact_count() > b.intact_bonds(),
+            "no bond broke between syncs"
+        );
+        assert!(a.bonds.microcrack_energy > 0.0);
+        lean.sync(&mut b).unwrap();
+        assert!(b.unsynced.is_none());
+        assert_eq!(a.particles.position, b.particles.position);
+        assert_eq!(a.particles.velocity, b.particles.velocity);
+        for (wa, wb) in a.walls.iter().zip(&b.walls) {
+            assert_eq!(
+                (wa.reference_point(), wa.displacement),
+                (wb.reference_point(), wb.displacement)
+            );
+        }
+        assert_eq!(a.contacts.walls_built_at, b.contacts.walls_built_at);
+        assert_eq!(a.contacts.pairs.j, b.contacts.pairs.j);
+        assert_eq!(a.bonds.intact, b.bonds.intact);
+        // A broken bond's springs are the last ones the host read: they are never used again.
+        let springs = |s: &Scene| -> Vec<(DVec3, DVec3, DVec3)> {
+            let b = &s.bonds;
+            (0..b.len())
+                .filter(|&k| b.intact[k])
+                .map(|k| (b.shear[k], b.torsion[k], b.bending[k]))
+                .collect()
+        };
+        assert_eq!(springs(&a), springs(&b));
+        assert_eq!(a.bonds.breaks, b.bonds.breaks);
+        assert_eq!(a.bonds.microcracks, b.bonds.microcracks);
+        assert_eq!(a.bonds.microcrack_energy, b.bonds.microcrack_energy);
+        // The synced scene goes on on the device as the plain one does.
+        plain.advance(&mut a, 40).unwrap();
+        lean.advance(&mut b, 40).unwrap();
+        assert_eq!(a.particles.position, b.particles.position);
+        assert_eq!(a.bonds.breaks, b.bonds.breaks);
+
+        // A scene changed on the host while its newest state is on the device is refused.
+        lean.advance_lean(&mut b, 10).unwrap();
+        b.particles.velocity[0] += DVec3::X;
+        let e = lean.advance(&mut b, 10).unwrap_err().to_string();
+        assert!(e.contains("before it was synced"), "{e}");
     }
 
     /// The split of an advance covers its time once: device and host phases add up to nearly

@@ -831,8 +831,8 @@ pub struct DeviceBonds<'a> {
     pub released: &'a [f32],
 }
 
-/// Writes `d`, the bonds `local` of the scene at `span`, into the scene. Breaks of this advance are
-/// added to `breaks` as (step within the advance, bond, record) for `log_breaks`.
+/// Writes `d`, the bonds `local` of the scene at `span`, into the scene. Breaks since the bonds were
+/// last read are added to `breaks` as (step counted as `log_breaks` does, bond, record).
 pub fn unpack_bonds(
     scene: &mut Scene,
     span: &Span,
@@ -906,11 +906,15 @@ pub fn unpack_bonds(
 /// advance).
 pub fn log_breaks(scene: &mut Scene, mut breaks: Vec<(u32, usize, BreakRecord)>) {
     let dt = scene.options.dt.unwrap_or(0.0);
+    // After lean advances the records count from the last read-back, not from this advance.
+    let (time, steps) = scene
+        .unsynced
+        .map_or((scene.time, scene.steps), |u| (u.time, u.steps));
     breaks.sort_by_key(|(step, k, _)| (*step, *k));
     for (step, _, mut r) in breaks {
         // The clock as the CPU advances it, one Δt at a time.
-        r.time = (0..step).fold(scene.time, |t, _| t + dt);
-        r.step = scene.steps + step as u64;
+        r.time = (0..step).fold(time, |t, _| t + dt);
+        r.step = steps + step as u64;
         scene.bonds.breaks.push(r);
     }
 }

@@ -11,7 +11,9 @@
 use super::buffers::{Bound, Buffers};
 use super::device::GpuDevice;
 use super::kernels::{groups, split_groups, Kernel, Kernels};
-use super::layout::{Bond, BondChunk, BondHistory, BondOut, Chunk, Control, Position, SceneStatus, Wall};
+use super::layout::{
+    from_v3, Bond, BondChunk, BondHistory, BondOut, Chunk, Control, Position, SceneStatus, Wall,
+};
 use super::pack::{
     bond_columns, chunk_bond_list, chunk_lists, log_breaks, totals, unpack_bonds, unpack_particles,
     unpack_walls, DeviceBonds, DeviceParticles, Limits, ListBuilder, ParticleColumns, Plan, Settings, Span,
@@ -20,7 +22,8 @@ use super::scan::ScanPlan;
 use super::shader::{NONE, SCAN_BLOCK};
 use super::{timed, AdvanceTimes};
 use crate::error::SolverError;
-use crate::scene::Scene;
+use crate::scene::{BondLaw, Scene, Unsynced};
+use glam::DVec3;
 use std::mem::size_of;
 use std::time::Instant;
 
@@ -197,6 +200,7 @@ impl DeviceState {
         b.create_zeroed::<BondHistory>(gpu, "bond_history", nb, Bound::Windows)?;
         b.create_zeroed::<BondOut>(gpu, "bond_out", nb, Bound::Windows)?;
         b.create_zeroed::<f32>(gpu, "bond_released", nb, Bound::Windows)?;
+        b.create_zeroed::<u32>(gpu, "bond_breaks", scenes.len(), w)?;
         for first in (0..nb).step_by(BOND_BATCH) {
             let (bonds, history) = bond_columns(scenes, &spans, first..(first + BOND_BATCH).min(nb));
             b.write_at(gpu, "bonds", (first * size_of::<Bond>()) as u64, &bonds);
@@ -388,6 +392,8 @@ impl DeviceState {
             .map(|(s, &h)| SceneStatus {
                 started: s.started as u32,
                 halted: h as u32,
+                // Lean advances (GpuBackend::advance_lean) keep this below u32::MAX.
+                before: s.unsynced.map_or(0, |u| (s.steps - u.steps) as u32),
                 ..Default::default()
             })
             .collect();
@@ -409,6 +415,7 @@ impl DeviceState {
                     // Per-advance accumulators start from zero.
                     encoder.clear_buffer(self.buffers.buffer("peak_overlap"), 0, None);
                     encoder.clear_buffer(self.buffers.buffer("bond_released"), 0, None);
+                    encoder.clear_buffer(self.buffers.buffer("bond_breaks"), 0, None);
                 }
                 {
                     let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -445,8 +452,97 @@ impl DeviceState {
         })
     }
 
+    /// Writes the walls into the host scenes not marked in `skip`, as every advance does first.
+    /// False when one is not finite: a lean advance then reads the whole state back for the
+    /// host's health check.
+    pub fn read_walls(
+        &self,
+        gpu: &GpuDevice,
+        scenes: &mut [Scene],
+        skip: &[bool],
+        times: &mut AdvanceTimes,
+    ) -> Result<bool, SolverError> {
+        let walls = timed(&mut times.read, || {
+            self.buffers
+                .read::<Wall>(gpu, "walls", 0, totals(&self.spans).walls)
+        })?;
+        timed(&mut times.convert, || {
+            for (k, (scene, span)) in scenes.iter_mut().zip(&self.spans).enumerate() {
+                if !skip[k] {
+                    unpack_walls(scene, span, &walls[span.wall_base..span.wall_base + span.walls]);
+                }
+            }
+        });
+        Ok(walls.iter().all(Wall::is_finite))
+    }
+
+    /// The rest of a lean advance's read-back, for the scenes not marked in `skip`: the bonds
+    /// broken and the micro-crack energy released in this advance, and the kinetic energy from the
+    /// velocities. Particles, contacts and bonds stay on the device; `Scene::unsynced` records
+    /// what the host lacks until `write_back`.
+    pub fn read_tallies(
+        &self,
+        gpu: &GpuDevice,
+        scenes: &mut [Scene],
+        skip: &[bool],
+        times: &mut AdvanceTimes,
+    ) -> Result<(), SolverError> {
+        let b = &self.buffers;
+        let breaks = timed(&mut times.read, || {
+            b.read::<u32>(gpu, "bond_breaks", 0, self.spans.len())
+        })?;
+        for (k, (scene, span)) in scenes.iter_mut().zip(&self.spans).enumerate() {
+            if skip[k] {
+                continue;
+            }
+            let r = span.particle_base..span.particle_base + span.particles;
+            let [vel, omega] = timed(&mut times.read, || -> Result<_, SolverError> {
+                Ok([
+                    b.read::<[f32; 3]>(gpu, "vel", r.start, r.len())?,
+                    b.read::<[f32; 3]>(gpu, "omega", r.start, r.len())?,
+                ])
+            })?;
+            let kinetic_energy = timed(&mut times.convert, || {
+                let v: Vec<DVec3> = vel.into_iter().map(from_v3).collect();
+                let w: Vec<DVec3> = omega.into_iter().map(from_v3).collect();
+                scene.particles.kinetic_energy_at(&v, &w)
+            });
+            let (time, steps) = (scene.time, scene.steps);
+            let u = scene.unsynced.get_or_insert(Unsynced {
+                time,
+                steps,
+                breaks: 0,
+                kinetic_energy,
+            });
+            u.breaks += breaks[k] as u64;
+            u.kinetic_energy = kinetic_energy;
+            // Only micro-cracking bonds release energy without breaking.
+            let cracking = scene
+                .bond_models
+                .iter()
+                .any(|m| matches!(m.law, BondLaw::Microcracking(_)));
+            for first in (0..span.bonds).step_by(BOND_BATCH).filter(|_| cracking) {
+                let len = BOND_BATCH.min(span.bonds - first);
+                let released: Vec<f32> = timed(&mut times.read, || {
+                    b.read(gpu, "bond_released", span.bond_base + first, len)
+                })?;
+                // Summed in bond order, as `write_back` sums it.
+                timed(&mut times.convert, || {
+                    let e = &mut scene.bonds.microcrack_energy;
+                    released.iter().for_each(|&r| *e += r as f64);
+                });
+            }
+        }
+        // Counted now: a later write_back must not add this advance's energy again.
+        gpu.checked("clearing the released energy", || {
+            let mut encoder = gpu.device.create_command_encoder(&Default::default());
+            encoder.clear_buffer(b.buffer("bond_released"), 0, None);
+            gpu.queue.submit([encoder.finish()]);
+        })
+    }
+
     /// Writes the device state into the host scenes, except those marked in `skip`: particles,
-    /// walls, contact lists in the CPU's format, and bonds with this advance's breaks logged.
+    /// contact lists in the CPU's format, and bonds with this advance's breaks logged.
     /// `live` holds each chunk's slot count. `times` gains the seconds spent reading and
     /// converting.
     pub fn write_back(
@@ -460,12 +556,11 @@ impl DeviceState {
         let b = &self.buffers;
         let n = self.particles;
         let v3 = |name: &str| b.read::<[f32; 3]>(gpu, name, 0, n);
-        let (pos, peak, walls, [vel, omega, force, torque, built]) =
+        let (pos, peak, [vel, omega, force, torque, built]) =
             timed(&mut times.read, || -> Result<_, SolverError> {
                 Ok((
                     b.read::<Position>(gpu, "pos", 0, n)?,
                     b.read::<f32>(gpu, "peak_overlap", 0, n)?,
-                    b.read::<Wall>(gpu, "walls", 0, totals(&self.spans).walls)?,
                     [
                         v3("vel")?,
                         v3("omega")?,
@@ -491,7 +586,6 @@ impl DeviceState {
                     peak_overlap: &peak[r],
                 };
                 unpack_particles(scene, span, &d);
-                unpack_walls(scene, span, &walls[span.wall_base..span.wall_base + span.walls]);
             }
         });
         drop((pos, vel, omega, force, torque, built, peak));
@@ -569,6 +663,7 @@ impl DeviceState {
             for (k, (scene, list)) in scenes.iter_mut().zip(breaks).enumerate() {
                 if !skip[k] {
                     log_breaks(scene, list);
+                    scene.unsynced = None;
                 }
             }
         });

@@ -302,11 +302,13 @@ impl MptBed {
     }
 
     /// Lets the bed fall into place under gravity with local damping, then removes the damping.
-    /// `advance` runs steps on the chosen backend.
+    /// `advance` runs steps on the chosen backend, needing to bring back no more than the kinetic
+    /// energy (Backend::advance_lean); `sync` then brings back the rest.
     pub fn settle(
         &mut self,
         config: &MptConfig,
         advance: &mut dyn FnMut(&mut Scene, u64) -> Result<(), SolverError>,
+        sync: &mut dyn FnMut(&mut Scene) -> Result<(), SolverError>,
     ) -> Result<Settling, SolverError> {
         let scene = &mut self.scene;
         let saved = scene.options.local_damping;
@@ -336,7 +338,7 @@ impl MptBed {
         let (start, mut peak, mut quiet_since) = (scene.time, 0.0_f64, None);
         let settling = loop {
             advance(scene, chunk)?;
-            let energy = scene.particles.kinetic_energy();
+            let energy = scene.kinetic_energy();
             peak = peak.max(energy);
             // A bed placed at rest has almost no kinetic energy before it falls: the criterion
             // counts only once the pour is past its peak.
@@ -357,6 +359,7 @@ impl MptBed {
                 };
             }
         };
+        sync(scene)?;
         scene.options.local_damping = saved;
         if let Some(unscaled) = unscaled {
             unscaled.restore(scene);
@@ -461,7 +464,7 @@ impl MptRun {
             punch_force,
             bottom_force: self.scene.walls[self.bottom.index()].normal_force(),
             wall_force: -self.scene.walls[self.cylinder.index()].force.z,
-            broken_bonds: self.initial_bonds - self.scene.bonds.intact_count(),
+            broken_bonds: self.initial_bonds - self.scene.intact_bonds(),
             punch_work,
             microcrack_energy: self.scene.bonds.microcrack_energy - self.initial_microcrack_energy,
             inertia_number,
@@ -508,7 +511,7 @@ impl MptRun {
         &mut self,
         advance: &mut dyn FnMut(&mut Scene, u64) -> Result<(), SolverError>,
         progress: &mut dyn FnMut(f64),
-        after_sample: &mut dyn FnMut(&Self) -> Result<(), SolverError>,
+        after_sample: &mut dyn FnMut(&mut Self) -> Result<(), SolverError>,
     ) -> Result<(), SolverError> {
         if self.samples.is_empty() {
             self.sample();

@@ -47,11 +47,40 @@ pub struct Scene {
     /// The health-check domain derived from the scene at its first step (health::fixed_domain);
     /// cleared when particles or walls are added.
     pub derived_domain: Option<(DVec3, DVec3)>,
+    /// Set while the newest particles, contacts and bonds are on a device and only the walls, the
+    /// clock and the tallies of `Unsynced` came back (a lean advance, backend.rs); cleared when
+    /// the rest is read back. Never saved: checkpoints and frames are taken from a synced scene.
+    #[serde(skip)]
+    pub unsynced: Option<Unsynced>,
+}
+
+/// What the host knows of a scene whose newest state is on a device.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Unsynced {
+    /// Clock and step count when the host's particles and bonds were last current; the device's
+    /// break records count their steps from there.
+    pub time: f64,
+    pub steps: u64,
+    /// Bonds broken on the device since then, which the host's `intact` flags do not show yet.
+    pub breaks: u64,
+    /// The kinetic energy at the end of the last advance [J].
+    pub kinetic_energy: f64,
 }
 
 impl Scene {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Total kinetic energy [J], also while the velocities are on a device.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.unsynced
+            .map_or_else(|| self.particles.kinetic_energy(), |u| u.kinetic_energy)
+    }
+
+    /// Intact bonds, counting those broken on a device and not read back yet as broken.
+    pub fn intact_bonds(&self) -> usize {
+        self.bonds.intact_count() - self.unsynced.map_or(0, |u| u.breaks as usize)
     }
 
     pub fn add_material(&mut self, material: Material) -> MaterialId {

@@ -144,13 +144,18 @@ impl Frames {
     }
 
     /// Writes a frame whenever `progress` has passed the next frame position.
+    /// A frame is due at `progress`.
+    pub fn due(&self, progress: f64) -> bool {
+        progress >= self.next
+    }
+
     pub fn write_if_due(
         &mut self,
         run: &RunContext,
         scene: &Scene,
         progress: f64,
     ) -> Result<(), SolverError> {
-        if progress < self.next {
+        if !self.due(progress) {
             return Ok(());
         }
         self.next += self.every;

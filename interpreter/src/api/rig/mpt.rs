@@ -16,6 +16,7 @@ use dembpm_solver::scene::Scene;
 use dembpm_solver::SolverError;
 use rhai::plugin::*;
 use rhai::{Map, INT};
+use std::cell::RefCell;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -254,8 +255,10 @@ pub mod functions {
         let mut progress = Progress::new("mpt", 1000);
         let kind = p.state.backend;
         let work = |b: &mut dyn dembpm_solver::backend::Backend| -> Result<MptRun, SolverError> {
+            // Settling, compressing and checkpointing take turns with the backend.
+            let b = RefCell::new(b);
             let mut settle = |scene: &mut Scene, steps: u64| {
-                let done = backend::advance(b, scene, steps);
+                let done = backend::advance_lean(*b.borrow_mut(), scene, steps);
                 progress.set(0, || format!("settling, t = {:.2e} s", scene.time));
                 done
             };
@@ -282,7 +285,8 @@ pub mod functions {
                     MptRun::compress(saved_bed(path, &bed_fingerprint)?, config)?
                 }
                 _ => {
-                    let settling = bed.settle(&config, &mut settle)?;
+                    let mut sync = |scene: &mut Scene| b.borrow_mut().sync(scene);
+                    let settling = bed.settle(&config, &mut settle, &mut sync)?;
                     eprintln!(
                         "mpt: the bed settled for {:.3e} s of simulated time, {:.2e} J per agglomerate at the end",
                         settling.time, settling.energy
@@ -295,20 +299,28 @@ pub mod functions {
                 }
             };
             let (punch, bed) = (run.punch.index(), run.bed_height);
+            // Between frames and checkpoints a GPU reads back only what a sample needs, and while
+            // the bed settles only its kinetic energy.
             let mut compress = |scene: &mut Scene, steps: u64| {
-                backend::advance(b, scene, steps)?;
+                let mut b = b.borrow_mut();
+                backend::advance_lean(*b, scene, steps)?;
+                // The punch moves along −z; its travel over the bed height is the strain.
+                let strain = -scene.walls[punch].displacement.z / bed;
                 match frames.as_mut() {
-                    // The punch moves along −z; its travel over the bed height is the strain.
-                    Some(f) => f.write_if_due(&run_ctx, scene, -scene.walls[punch].displacement.z / bed),
-                    None => Ok(()),
+                    Some(f) if f.due(strain) => {
+                        b.sync(scene)?;
+                        f.write_if_due(&run_ctx, scene, strain)
+                    }
+                    _ => Ok(()),
                 }
             };
             let mut report =
                 |fraction: f64| progress.set((fraction * 1000.0) as u64, || "compressing".into());
             let mut last = Instant::now();
-            let mut after_sample = |run: &MptRun| match &saved {
+            let mut after_sample = |run: &mut MptRun| match &saved {
                 Some(path) if last.elapsed() >= every || run.finished() => {
-                    checkpoint::write(path, "mpt", &fingerprint, run)?;
+                    b.borrow_mut().sync(&mut run.scene)?;
+                    checkpoint::write(path, "mpt", &fingerprint, &*run)?;
                     run_ctx.wrote(path);
                     last = Instant::now();
                     Ok(())
@@ -316,6 +328,7 @@ pub mod functions {
                 _ => Ok(()),
             };
             run.run(&mut compress, &mut report, &mut after_sample)?;
+            b.borrow_mut().sync(&mut run.scene)?;
             Ok(run)
         };
         let run = guarded(|| backend::with(kind, work).or_script())?;
