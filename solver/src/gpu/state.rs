@@ -23,7 +23,6 @@ use super::shader::{NONE, SCAN_BLOCK};
 use super::{timed, AdvanceTimes};
 use crate::error::SolverError;
 use crate::scene::{BondLaw, Scene, Unsynced};
-use glam::DVec3;
 use std::mem::size_of;
 use std::time::Instant;
 
@@ -503,9 +502,8 @@ impl DeviceState {
                 ])
             })?;
             let kinetic_energy = timed(&mut times.convert, || {
-                let v: Vec<DVec3> = vel.into_iter().map(from_v3).collect();
-                let w: Vec<DVec3> = omega.into_iter().map(from_v3).collect();
-                scene.particles.kinetic_energy_at(&v, &w)
+                let at = |i: usize| (from_v3(vel[i]), from_v3(omega[i]));
+                scene.particles.kinetic_energy_at(at)
             });
             let (time, steps) = (scene.time, scene.steps);
             let u = scene.unsynced.get_or_insert(Unsynced {

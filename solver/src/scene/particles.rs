@@ -62,15 +62,16 @@ impl Particles {
 
     /// Total kinetic energy, translational plus rotational [J].
     pub fn kinetic_energy(&self) -> f64 {
-        self.kinetic_energy_at(&self.velocity, &self.angular_velocity)
+        self.kinetic_energy_at(|i| (self.velocity[i], self.angular_velocity[i]))
     }
 
-    /// The kinetic energy these particles would have at velocities `v` and `w` (a device's, not
-    /// yet read back into the columns), summed in the same order [J].
-    pub fn kinetic_energy_at(&self, v: &[DVec3], w: &[DVec3]) -> f64 {
+    /// The kinetic energy these particles would have at the velocities and angular velocities
+    /// `at(i)` (a device's, not yet read back into the columns), summed in the same order [J].
+    pub fn kinetic_energy_at(&self, at: impl Fn(usize) -> (DVec3, DVec3)) -> f64 {
         (0..self.len())
             .map(|i| {
-                0.5 * self.mass[i] * v[i].length_squared() + 0.5 * self.inertia[i] * w[i].length_squared()
+                let (v, w) = at(i);
+                0.5 * self.mass[i] * v.length_squared() + 0.5 * self.inertia[i] * w.length_squared()
             })
             .sum()
     }
