@@ -540,8 +540,8 @@ impl DeviceState {
     }
 
     /// Writes the device state into the host scenes, except those marked in `skip`: particles,
-    /// contact lists in the CPU's format, and bonds with this advance's breaks logged.
-    /// `live` holds each chunk's slot count. `times` gains the seconds spent reading and
+    /// contact lists in the CPU's format, and bonds with the breaks since the last write-back
+    /// logged. `live` holds each chunk's slot count. `times` gains the seconds spent reading and
     /// converting.
     pub fn write_back(
         &self,
