@@ -62,13 +62,19 @@ fn data_defaults() {
     }
 }
 
-// The parameters of lf::parameters() that a study holds at other values than the defaults, in the
-// true model and the fitted ones alike (`fixed`, e.g. #{ contact_yield_pressure: 100.0e6 }): a
-// map of its keys, E and ε_break aside (those are drawn or fitted).
-private fn checked_fixed(what, fixed) {
-    expect(what, "fixed", fixed, "map");
+// The parameters of lf::parameters() a study may hold fixed: all but E and ε_break, which are
+// drawn or fitted.
+private fn holdable() {
     let known = lf::parameters();
     for key in ["youngs", "breakage_strain"] { known.remove(key); }
+    known
+}
+
+// `fixed` checked: the parameters a study holds at other values than the defaults, in the true
+// model and the fitted ones alike (e.g. #{ contact_yield_pressure: 100.0e6 }), keys of holdable().
+private fn checked_fixed(what, fixed) {
+    expect(what, "fixed", fixed, "map");
+    let known = holdable();
     for key in fixed.keys() {
         if !(key in known) {
             throw `${what}: ``fixed``: ${key} is not a parameter the study can hold fixed (those of lf::parameters() but youngs and breakage_strain: ${known.keys()})`;
@@ -82,9 +88,9 @@ private fn checked_fixed(what, fixed) {
 // `--set` gives (SI units, `--set contact_yield_pressure=100e6`).
 fn fixed_from_args() {
     let fixed = #{};
-    for key in lf::parameters().keys() {
+    for key in holdable().keys() {
         let v = arg(key, ());
-        if v != () && key != "youngs" && key != "breakage_strain" { fixed[key] = v; }
+        if v != () { fixed[key] = v; }
     }
     checked_fixed("discrepancy::fixed_from_args", fixed)
 }
