@@ -878,6 +878,32 @@ private fn held_out_z(problem, a, b, length, specimens) {
     #{ drop: drop / n.to_float(), z: drop / (2.0 * sqrt(length.to_float() * apart)) }
 }
 
+// The held-out replicates per group that would lift an improvement of held-out significance `z`,
+// measured with `held` replicates per group (a mean count where groups differ) against `specimens`
+// unseen simulated specimens, to `target`. Every term of held_out_z's drop and of its spread
+// scales as 1/share, share = 1/held + 1/specimens (the variance of a held-out mean against a
+// simulated one, in units of one specimen's scatter), so z scales as 1/sqrt(share): replicates
+// shrink only the first term, and no number of them takes z past z·sqrt(share·specimens), where
+// the simulated mean's own scatter is all that is left. Returns #{ replicates_needed (() where no
+// number suffices or z shows no improvement), z_unlimited (that limit) }.
+fn replicates_for(z, held, specimens, target) {
+    expect("discrepancy::replicates_for", "z", z, "number");
+    for pair in [["held", held], ["specimens", specimens], ["target", target]] {
+        expect("discrepancy::replicates_for", pair[0], pair[1], "number");
+        if !(pair[1].to_float() > 0.0) {
+            throw `discrepancy::replicates_for: ``${pair[0]}`` is ${pair[1]}; it must be positive`;
+        }
+    }
+    let floor = 1.0 / specimens.to_float();
+    let share = 1.0 / held.to_float() + floor;
+    let z = z.to_float();
+    let limit = z * sqrt(share / floor);
+    if z >= target.to_float() { return #{ replicates_needed: held.to_float().ceiling().to_int(), z_unlimited: limit }; }
+    if z <= 0.0 || limit < target.to_float() { return #{ replicates_needed: (), z_unlimited: limit }; }
+    let wanted = share * (z / target.to_float()) ** 2;
+    #{ replicates_needed: (1.0 / (wanted - floor)).ceiling().to_int(), z_unlimited: limit }
+}
+
 // Why an effect's held-out test cannot be made, or () where it can: the first of `parts` ([what,
 // simulation] pairs: the effect's fit, the base, the base at the fit's E and ε_break, each on the
 // unseen specimens) that failed before the travel they are compared over (a failed simulation
@@ -1176,14 +1202,17 @@ fn run(dir, opts) {
     if named == "none" && tried.len() > 0 && held {
         // The effect that came closest to significance (the largest z, not the lowest held-out
         // score: an effect can score well and still not beat the base), and how many held-out
-        // replicates would make its improvement significant: z grows with the square root of the
-        // replicates.
+        // replicates per group would make its improvement significant (replicates_for).
         let near = tried[0];
         for t in tried { if t.z > near.z { near = t; } }
-        let m_held = 0;
-        for g in problem.groups { m_held += g.held.len(); }
-        undetected = #{ closest: near.effect, z: near.z,
-                        replicates_needed: if near.z > 0.0 { (m_held.to_float() * (o.z / near.z) ** 2).ceiling().to_int() } else { () } };
+        let inverse = 0.0;
+        let groups = 0;
+        for g in problem.groups {
+            if g.held_mean != () { inverse += 1.0 / g.held.len().to_float(); groups += 1; }
+        }
+        let more = replicates_for(near.z, groups.to_float() / inverse, unseen.specimens, o.z);
+        undetected = #{ closest: near.effect, z: near.z, replicates_needed: more.replicates_needed,
+                        z_unlimited: more.z_unlimited, delta_bic: near.score.bic - base_score.bic };
     }
 
     // 5. Show.
@@ -1286,8 +1315,16 @@ private fn write_report(folder, problem, r, base, extended) {
         text.push("**No effect of the library explains the gap significantly.**");
         if "not_detectable" in r {
             let u = r.not_detectable;
-            text.push(`The closest, ${u.closest}, improves the held-out fit with z = ${number(u.z)}; ` +
-                      `about ${u.replicates_needed ?? "(no improvement:) any number of"} held-out replicates would make that significant (z >= ${r.settings.z}).`);
+            let more = if u.z >= r.settings.z {
+                `that is significant (z >= ${r.settings.z}), but its fit does not pay for its parameters (ΔBIC ${number(u.delta_bic)} against the base), so more held-out replicates would not name it.`
+            } else if "replicates_needed" in u {
+                `about ${u.replicates_needed} held-out replicates per group would make that significant (z >= ${r.settings.z}).`
+            } else if u.z <= 0.0 {
+                "it does not improve on the base there, so more replicates would not help."
+            } else {
+                `no number of held-out replicates would make that significant (z >= ${r.settings.z}): with any number of them z stays below ${number(u.z_unlimited)}, the limit set by the scatter of the ${r.settings.specimens * 2} unseen simulated specimens, so more simulated specimens are needed too.`
+            };
+            text.push(`The closest, ${u.closest}, reaches z = ${number(u.z)} on the held-out curves; ${more}`);
         }
     } else {
         text.push(`**Named: ${r.named}** with ${r.extended.effects[r.named]}.`);

@@ -38,8 +38,23 @@ fn null_data_names_no_effect() {
     let r = read("out/discrepancy.json");
     assert_eq!(r["named"], "none", "{}", r["ranking"]);
     assert_eq!(r["ranking"].as_array().unwrap().len(), 8, "every effect tried");
+    let closest = &r["not_detectable"];
     assert!(
-        r["not_detectable"]["closest"].is_string(),
+        closest["closest"].is_string(),
         "the report names the closest effect: {r}"
+    );
+    // The report says why the closest effect was not named: short of the z asked, or past it but
+    // charged too much for its parameters, which more replicates would not change.
+    let report = std::fs::read_to_string(dir.join("out/report.md")).unwrap();
+    let z = closest["z"].as_f64().unwrap();
+    let significant = z >= r["settings"]["z"].as_f64().unwrap();
+    assert!(
+        !significant || closest["delta_bic"].as_f64().unwrap() >= 0.0,
+        "{closest}"
+    );
+    assert_eq!(
+        report.contains("does not pay for its parameters"),
+        significant,
+        "z {z}: {report}"
     );
 }

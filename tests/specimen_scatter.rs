@@ -4,7 +4,8 @@
 //! many synthetic replicates drawn with them, the Sherman–Morrison form equals the quadratic form of
 //! the explicitly inverted covariance, and the truth scores about 1 against a mean of replicates.
 //! And an effect's signature in those units (discrepancy::signatures) grows with its strength, and
-//! a refit of the base model takes it over with the modulus that the effect's physics implies. A
+//! a refit of the base model takes it over with the modulus that the effect's physics implies; the
+//! held-out replicates that would make an improvement significant follow from the same scatter. A
 //! simulation that failed part-way is compared over the travel it reached, with the leading block
 //! of the covariance.
 
@@ -230,6 +231,57 @@ fn a_refit_base_takes_over_an_effect_with_the_modulus_its_physics_implies() {
         );
         assert!(refit <= q && refit > floor, "{effect}: {}", run.stdout);
     }
+}
+
+#[test]
+fn the_replicates_a_held_out_test_needs_count_the_simulated_specimens_scatter_too() {
+    // z of a held-out improvement scales as 1/sqrt(1/m + 1/S) for m held-out replicates per group
+    // against S unseen simulated specimens (the whitened square scales as 1/share, above), so the
+    // count that lifts z to 2.5 is found here from that law, and past z·sqrt(S·(1/m + 1/S)) no
+    // count suffices.
+    let cases: [(f64, f64, f64); 4] = [
+        (2.49, 4.0, 16.0),
+        (1.89, 4.0, 16.0),
+        (1.2, 8.0, 6.0),
+        (0.95, 4.0, 16.0),
+    ];
+    let mut source = String::from(r#"import "discrepancy" as d;"#);
+    for (k, (z, m, s)) in cases.iter().enumerate() {
+        source += &format!(
+            r#"let r = d::replicates_for({z:?}, {m:?}, {s:?}, 2.5);
+            print(`need{k}=${{r.replicates_needed ?? -1}} limit{k}=${{r.z_unlimited}}`);"#
+        );
+    }
+    source += r#"print(`weaker=${d::replicates_for(-0.3, 4, 16, 2.5).replicates_needed ?? -1}`);
+        print(`met=${d::replicates_for(3.0, 4, 16, 2.5).replicates_needed}`);"#;
+    let out = run("replicates-for", &source);
+    let z_at = |z: f64, m: f64, s: f64, m2: f64| z * ((1.0 / m + 1.0 / s) / (1.0 / m2 + 1.0 / s)).sqrt();
+    for (k, &(z, m, s)) in cases.iter().enumerate() {
+        let limit = z * (s * (1.0 / m + 1.0 / s)).sqrt();
+        assert!((value(&out, &format!("limit{k}")) - limit).abs() < 1e-9, "{out}");
+        let need = value(&out, &format!("need{k}"));
+        if limit < 2.5 {
+            assert_eq!(need, -1.0, "case {k}: no count reaches 2.5 ({limit}): {out}");
+            continue;
+        }
+        assert!(
+            need >= 1.0 && z_at(z, m, s, need) >= 2.5,
+            "case {k}: {need} too few: {out}"
+        );
+        assert!(
+            z_at(z, m, s, need - 1.0) < 2.5,
+            "case {k}: {need} more than needed: {out}"
+        );
+    }
+    // Four held-out replicates and sixteen specimens at z 2.49 need five, not the eight or nine of
+    // a law that ignores the specimens.
+    assert_eq!(value(&out, "need0"), 5.0, "{out}");
+    assert_eq!(value(&out, "weaker"), -1.0, "no improvement, no count: {out}");
+    assert_eq!(
+        value(&out, "met"),
+        4.0,
+        "already significant: the replicates there are: {out}"
+    );
 }
 
 /// rᵀΣ⁻¹r for Σ = diag(v) + s²·μμᵀ over the first r.len() points, Σ built and solved explicitly.
