@@ -885,7 +885,9 @@ private fn held_out_z(problem, a, b, length, specimens) {
 // simulated one, in units of one specimen's scatter), so z scales as 1/sqrt(share): replicates
 // shrink only the first term, and no number of them takes z past z·sqrt(share·specimens), where
 // the simulated mean's own scatter is all that is left. Returns #{ replicates_needed (() where no
-// number suffices or z shows no improvement), z_unlimited (that limit) }.
+// number suffices or z shows no improvement), z_unlimited (that limit), balanced_needed (the n
+// held-out replicates per group that, against as many unseen specimens, reach `target`: share
+// 2/n; () where z shows no improvement) }.
 fn replicates_for(z, held, specimens, target) {
     expect("discrepancy::replicates_for", "z", z, "number");
     for pair in [["held", held], ["specimens", specimens], ["target", target]] {
@@ -898,10 +900,14 @@ fn replicates_for(z, held, specimens, target) {
     let share = 1.0 / held.to_float() + floor;
     let z = z.to_float();
     let limit = z * sqrt(share / floor);
-    if z >= target.to_float() { return #{ replicates_needed: held.to_float().ceiling().to_int(), z_unlimited: limit }; }
-    if z <= 0.0 || limit < target.to_float() { return #{ replicates_needed: (), z_unlimited: limit }; }
+    if z <= 0.0 { return #{ replicates_needed: (), z_unlimited: limit, balanced_needed: () }; }
+    // The share at which z reaches the target.
     let wanted = share * (z / target.to_float()) ** 2;
-    #{ replicates_needed: (1.0 / (wanted - floor)).ceiling().to_int(), z_unlimited: limit }
+    let balanced = (2.0 / wanted).ceiling().to_int();
+    let needed = if z >= target.to_float() { held.to_float().ceiling().to_int() }
+                 else if limit < target.to_float() { () }
+                 else { (1.0 / (wanted - floor)).ceiling().to_int() };
+    #{ replicates_needed: needed, z_unlimited: limit, balanced_needed: balanced }
 }
 
 // Why an effect's held-out test cannot be made, or () where it can: the first of `parts` ([what,
@@ -1212,7 +1218,8 @@ fn run(dir, opts) {
         }
         let more = replicates_for(near.z, groups.to_float() / inverse, unseen.specimens, o.z);
         undetected = #{ closest: near.effect, z: near.z, replicates_needed: more.replicates_needed,
-                        z_unlimited: more.z_unlimited, delta_bic: near.score.bic - base_score.bic };
+                        z_unlimited: more.z_unlimited, balanced_needed: more.balanced_needed,
+                        delta_bic: near.score.bic - base_score.bic };
     }
 
     // 5. Show.
@@ -1322,7 +1329,7 @@ private fn write_report(folder, problem, r, base, extended) {
             } else if u.z <= 0.0 {
                 "it does not improve on the base there, so more replicates would not help."
             } else {
-                `no number of held-out replicates would make that significant (z >= ${r.settings.z}): with any number of them z stays below ${number(u.z_unlimited)}, the limit set by the scatter of the ${r.settings.specimens * 2} unseen simulated specimens, so more simulated specimens are needed too.`
+                `no number of held-out replicates would make that significant (z >= ${r.settings.z}): with any number of them z stays below ${number(u.z_unlimited)}, the limit set by the scatter of the ${r.settings.specimens * 2} unseen simulated specimens. About ${u.balanced_needed} held-out replicates per group against as many unseen specimens (the option specimens = ${(u.balanced_needed + 1) / 2}) would.`
             };
             text.push(`The closest, ${u.closest}, reaches z = ${number(u.z)} on the held-out curves; ${more}`);
         }

@@ -238,7 +238,7 @@ fn the_replicates_a_held_out_test_needs_count_the_simulated_specimens_scatter_to
     // z of a held-out improvement scales as 1/sqrt(1/m + 1/S) for m held-out replicates per group
     // against S unseen simulated specimens (the whitened square scales as 1/share, above), so the
     // count that lifts z to 2.5 is found here from that law, and past z·sqrt(S·(1/m + 1/S)) no
-    // count suffices.
+    // count suffices; n replicates against n specimens then would.
     let cases: [(f64, f64, f64); 4] = [
         (2.49, 4.0, 16.0),
         (1.89, 4.0, 16.0),
@@ -249,7 +249,7 @@ fn the_replicates_a_held_out_test_needs_count_the_simulated_specimens_scatter_to
     for (k, (z, m, s)) in cases.iter().enumerate() {
         source += &format!(
             r#"let r = d::replicates_for({z:?}, {m:?}, {s:?}, 2.5);
-            print(`need{k}=${{r.replicates_needed ?? -1}} limit{k}=${{r.z_unlimited}}`);"#
+            print(`need{k}=${{r.replicates_needed ?? -1}} limit{k}=${{r.z_unlimited}} both{k}=${{r.balanced_needed}}`);"#
         );
     }
     source += r#"print(`weaker=${d::replicates_for(-0.3, 4, 16, 2.5).replicates_needed ?? -1}`);
@@ -257,6 +257,13 @@ fn the_replicates_a_held_out_test_needs_count_the_simulated_specimens_scatter_to
     let out = run("replicates-for", &source);
     let z_at = |z: f64, m: f64, s: f64, m2: f64| z * ((1.0 / m + 1.0 / s) / (1.0 / m2 + 1.0 / s)).sqrt();
     for (k, &(z, m, s)) in cases.iter().enumerate() {
+        // n replicates against n specimens: share 2/n.
+        let both = value(&out, &format!("both{k}"));
+        let z_both = |n: f64| z * ((1.0 / m + 1.0 / s) * n / 2.0).sqrt();
+        assert!(
+            z_both(both) >= 2.5 && z_both(both - 1.0) < 2.5,
+            "case {k}: {both} replicates and specimens: {out}"
+        );
         let limit = z * (s * (1.0 / m + 1.0 / s)).sqrt();
         assert!((value(&out, &format!("limit{k}")) - limit).abs() < 1e-9, "{out}");
         let need = value(&out, &format!("need{k}"));
