@@ -58,7 +58,7 @@ fn data_defaults() {
         speeds: [0.1, 0.4], noise: 0.02,
         youngs: [300.0e6, 1000.0e6], breakage_strain: [0.002, 0.006],
         diameter: 1.0e-3, primary_diameter: 0.25e-3, max_displacement: 0.2e-3,
-        sample_spacing: 2.0e-6, dt_safety: 0.1, stop_fraction: 0.08, fixed: #{}
+        sample_spacing: 2.0e-6, dt_safety: 0.1, stop_fraction: 0.08, fixed: #{}, redraws: 2
     }
 }
 
@@ -155,6 +155,9 @@ private fn checked_options(opts) {
     if o.speeds.len() == 0 || o.speeds.some(|v| !(v.to_float() > 0.0)) {
         throw `discrepancy::make_data: ``speeds`` = ${o.speeds}: needs one or more speeds > 0`;
     }
+    if type_of(o.redraws) != "i64" || o.redraws < 0 {
+        throw `discrepancy::make_data: ``redraws`` = ${o.redraws}: needs a whole number >= 0`;
+    }
     if !(o.noise.to_float() >= 0.0) {
         throw `discrepancy::make_data: ``noise`` = ${o.noise}: needs a standard deviation >= 0 [N]`;
     }
@@ -192,7 +195,8 @@ private fn in_mm(length) {
 
 // The single-particle runs of make_data's design `o` (its checked options) at the base parameters
 // `p` (and the design's `fixed` ones) with `effects`: one per plate speed and replicate, speed by speed, each replicate on its own
-// agglomerate seed (the same for any `p` and `effects`). Returns #{ runs, seeds }.
+// agglomerate seed (the same for any `p` and `effects`). Returns #{ runs, seeds, rigs (each run's
+// lf::rig() settings), parameters (those of every run) }.
 private fn design_runs(o, p, effects) {
     let rig = lf::rig();
     for key in ["diameter", "primary_diameter", "max_displacement", "sample_spacing", "dt_safety", "stop_fraction"] {
@@ -201,17 +205,25 @@ private fn design_runs(o, p, effects) {
     rig.effects = effects;
     let runs = [];
     let seeds = [];
+    let rigs = [];
     for s in 0..o.speeds.len() {
         for k in 0..o.replicates {
-            let seed = 1 + (uniform(o.seed, 1, runs.len(), 0, 0) * 2147483646.0).floor().to_int();
+            let seed = specimen_seed(o, runs.len(), 0);
             let r = rig;
             r.speed = o.speeds[s].to_float();
             r.seed = seed;
             runs.push(lf::spt_options(o.fixed + p, r));
             seeds.push(seed);
+            rigs.push(r);
         }
     }
-    #{ runs: runs, seeds: seeds }
+    #{ runs: runs, seeds: seeds, rigs: rigs, parameters: o.fixed + p }
+}
+
+// The agglomerate seed of run `n` of a design `o`, at its `attempt`-th draw (0 the first; a redraw
+// replaces a specimen whose simulation failed).
+private fn specimen_seed(o, n, attempt) {
+    1 + (uniform(o.seed, 1, n, attempt, 0) * 2147483646.0).floor().to_int()
 }
 
 // Writes a folder of "measured" single-particle curves made by a true model that the folder does
@@ -223,11 +235,15 @@ private fn design_runs(o, p, effects) {
 // `noise` [N] on every force sample. Every draw comes from `seed` (counter_uniform, one key per
 // quantity). Test settings: `diameter`, `primary_diameter`, `max_displacement`, `sample_spacing`,
 // `dt_safety`, `stop_fraction` (SI, as lf::rig()); `fixed`: the other model parameters held at
-// other values than lf::parameters() (checked_fixed). All runs are one batch. `dir` receives only
+// other values than lf::parameters() (checked_fixed). All runs are one batch. A specimen whose
+// simulation fails (a blow-up at large overlap is not a measurement) is replaced by another
+// agglomerate, up to `redraws` times, and the truth lists each replaced one; past that the call
+// fails, naming the file and the error. `dir` receives only
 // index.csv and the curves spt_1.csv, spt_2.csv, ... (speed by speed, replicates in order); it must
 // not be the run's output folder, whose manifest records the script's arguments. Returns the truth
 // (keep it elsewhere): `#{ effect, effect_parameters, youngs, breakage_strain, agglomerate_seeds
-// (one per file), files, speeds, replicates, noise, seed, fixed }`.
+// (one per file, after any redraw), redrawn ([#{ file, seed, error }] per failed draw), files,
+// speeds, replicates, noise, seed, fixed }`.
 fn make_data(dir, opts) {
     expect("discrepancy::make_data", "dir", dir, "string");
     let o = checked_options(opts);
@@ -247,12 +263,29 @@ fn make_data(dir, opts) {
     let files = [];
     for n in 0..runs.len() { files.push(`spt_${n + 1}.csv`); }
     let results = rigs::spt_batch(runs);
+    let redrawn = [];
+    for attempt in 1..=o.redraws + 1 {
+        let failed = [];
+        for n in 0..results.len() { if "error" in results[n] { failed.push(n); } }
+        if failed.len() == 0 { break; }
+        let n = failed[0];
+        if attempt > o.redraws {
+            throw `discrepancy::make_data: run ${n} (${files[n]}) failed after ${o.redraws} redraws (set ``redraws`` for more): ${results[n].error}`;
+        }
+        let again = [];
+        for n in failed {
+            redrawn.push(#{ file: files[n], seed: seeds[n], error: results[n].error });
+            seeds[n] = specimen_seed(o, n, attempt);
+            let r = design.rigs[n];
+            r.seed = seeds[n];
+            again.push(lf::spt_options(design.parameters, r));
+        }
+        let fresh = rigs::spt_batch(again);
+        for k in 0..failed.len() { results[failed[k]] = fresh[k]; }
+    }
     create_dir(dir);
     let index = [];
     for n in 0..results.len() {
-        if "error" in results[n] {
-            throw `discrepancy::make_data: run ${n} (${files[n]}) failed: ${results[n].error}`;
-        }
         let c = results[n].curve;
         let xs = c.x;
         let ys = c.y;
@@ -265,7 +298,7 @@ fn make_data(dir, opts) {
     }
     write_csv(`${dir}/index.csv`, index_columns(), index);
     #{ effect: o.effect, effect_parameters: hidden, youngs: youngs, breakage_strain: breakage_strain,
-       agglomerate_seeds: seeds, files: files, speeds: o.speeds, replicates: o.replicates,
+       agglomerate_seeds: seeds, redrawn: redrawn, files: files, speeds: o.speeds, replicates: o.replicates,
        noise: o.noise, seed: o.seed, fixed: o.fixed }
 }
 

@@ -211,6 +211,66 @@ fn fixed_parameters_reach_the_true_and_the_fitted_models_and_no_other_key_is_tak
     }
 }
 
+#[test]
+fn a_specimen_whose_simulation_fails_is_redrawn_and_listed_in_the_truth() {
+    // Strong plasticity pressed to 0.4 mm (50 % strain) at 0.4 m/s: the twelfth agglomerate of
+    // seed 1 blows up at an overlap of 88 % of a radius (a Hertz contact far past its range), the
+    // others do not. A generator that stopped there would lose the whole case for one specimen.
+    let dir = scratch("hidden-redraw");
+    let source = |redraws: u32| {
+        format!(
+            r#"import "discrepancy" as d;
+            let data = d::small_case().data;
+            data.effect = "plasticity";
+            data.seed = 1;
+            data.ranges = #{{ plasticity: d::magnitudes().plasticity[2] }};
+            data.replicates = 12;
+            data.speeds = [0.4];
+            data.max_displacement = 0.4 * mm;
+            data.redraws = {redraws};
+            write_json("truth.json", d::make_data("data", data));"#
+        )
+    };
+    let none = script(&dir, "none.rhai", &source(0), &["--allow-write=."]);
+    assert_ne!(none.code, 0, "{}", none.all());
+    let all = none.all();
+    assert!(
+        all.contains("spt_12.csv") && all.contains("after 0 redraws") && all.contains("`redraws`"),
+        "the failure names the file and the key that allows redraws: {all}"
+    );
+    assert!(!dir.join("data").exists(), "nothing is written: {all}");
+
+    let run = script(&dir, "redraw.rhai", &source(2), &["--allow-write=."]);
+    assert_eq!(run.code, 0, "{}", run.all());
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap();
+    let redrawn = truth["redrawn"].as_array().unwrap();
+    assert_eq!(
+        redrawn.len(),
+        1,
+        "only the failed specimen is redrawn: {redrawn:?}"
+    );
+    assert_eq!(redrawn[0]["file"], "spt_12.csv");
+    assert!(
+        redrawn[0]["error"].as_str().unwrap().contains("overlap"),
+        "{redrawn:?}"
+    );
+    let seeds = truth["agglomerate_seeds"].as_array().unwrap();
+    assert_eq!(seeds.len(), 12);
+    assert_ne!(
+        seeds[11], redrawn[0]["seed"],
+        "the file holds another agglomerate"
+    );
+    let written = files(&dir.join("data"));
+    assert_eq!(written.len(), 13, "index and twelve curves: {:?}", written.keys());
+    let curve = forces(&written["spt_12.csv"]);
+    assert!(
+        curve.len() > 100 && curve.iter().all(|f| f.is_finite()),
+        "{} samples",
+        curve.len()
+    );
+}
+
 /// discrepancy::read_data on `folder`, printing one line per curve and the notes.
 fn read(dir: &Path, folder: &str) -> Output {
     let source = format!(
