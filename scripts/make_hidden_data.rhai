@@ -11,8 +11,8 @@
 //
 // Knobs (--set key=value): effect (a name of `dembpm info --effects`, none, or draw: one of the
 // library or none, drawn from the seed), seed, replicates, speeds (m/s, comma separated, e.g.
-// 0.1,0.4), noise [N], redraws (per failed specimen); lengths in mm: diameter, primary_diameter, max_displacement; sample_spacing
-// [µm]; and each parameter of lf::parameters() but youngs and breakage_strain, which the true model
+// 0.1,0.4), noise [N], redraws (per failed specimen); lengths in mm: diameter, primary_diameter,
+// max_displacement; sample_spacing [µm]; and each parameter of lf::parameters() but youngs and breakage_strain, which the true model
 // then holds (SI: `--set contact_yield_pressure=100e6`). Defaults: discrepancy::data_defaults().
 // A test-sized run:
 //   --set diameter=0.8 --set max_displacement=0.05 --set replicates=1 --set speeds=0.5,1.0

@@ -194,9 +194,9 @@ private fn in_mm(length) {
 }
 
 // The single-particle runs of make_data's design `o` (its checked options) at the base parameters
-// `p` (and the design's `fixed` ones) with `effects`: one per plate speed and replicate, speed by speed, each replicate on its own
-// agglomerate seed (the same for any `p` and `effects`). Returns #{ runs, seeds, rigs (each run's
-// lf::rig() settings), parameters (those of every run) }.
+// `p` (and the design's `fixed` ones) with `effects`: one per plate speed and replicate, speed by
+// speed, each replicate on its own agglomerate seed (the same for any `p` and `effects`). Returns
+// #{ runs, seeds, rigs (each run's lf::rig() settings), parameters (those of every run) }.
 private fn design_runs(o, p, effects) {
     let rig = lf::rig();
     for key in ["diameter", "primary_diameter", "max_displacement", "sample_spacing", "dt_safety", "stop_fraction"] {
@@ -238,9 +238,9 @@ private fn specimen_seed(o, n, attempt) {
 // other values than lf::parameters() (checked_fixed). All runs are one batch. A specimen whose
 // simulation fails (a blow-up at large overlap is not a measurement) is replaced by another
 // agglomerate, up to `redraws` times, and the truth lists each replaced one; past that the call
-// fails, naming the file and the error. `dir` receives only
-// index.csv and the curves spt_1.csv, spt_2.csv, ... (speed by speed, replicates in order); it must
-// not be the run's output folder, whose manifest records the script's arguments. Returns the truth
+// fails, naming the file and the error. `dir` receives only index.csv and the curves spt_1.csv,
+// spt_2.csv, ... (speed by speed, replicates in order); it must not be the run's output folder,
+// whose manifest records the script's arguments. Returns the truth
 // (keep it elsewhere): `#{ effect, effect_parameters, youngs, breakage_strain, agglomerate_seeds
 // (one per file, after any redraw), redrawn ([#{ file, seed, error }] per failed draw), files,
 // speeds, replicates, noise, seed, fixed }`.
@@ -268,8 +268,8 @@ fn make_data(dir, opts) {
         let failed = [];
         for n in 0..results.len() { if "error" in results[n] { failed.push(n); } }
         if failed.len() == 0 { break; }
-        let n = failed[0];
         if attempt > o.redraws {
+            let n = failed[0];
             throw `discrepancy::make_data: run ${n} (${files[n]}) failed after ${o.redraws} redraws (set ``redraws`` for more): ${results[n].error}`;
         }
         let again = [];
